@@ -340,7 +340,7 @@ def test_set_unparsable_yaml_value(tmp_path: Path) -> None:
         (gubser(threads=2.5), "relsph: config: threads must be an integer, got 2.5"),
         (gubser(dimension=4), "relsph: config: dimension must be one of 1, 2, 3, got 4"),
         (gubser(coordinates="polar"), "relsph: config: coordinates must be one of milne, cartesian, got 'polar'"),
-        (gubser(eos={"type": "lattice"}), "relsph: config: eos.type must be one of conformal, constant_cs2, got 'lattice'"),
+        (gubser(eos={"type": "hotqcd"}), "relsph: config: eos.type must be one of conformal, constant_cs2, conformal_diagonal, tanh_conformal, lattice, got 'hotqcd'"),
         (gubser(eos={"c": -1.0}), "relsph: config: eos.c must be > 0, got -1"),
         (gubser(output={"progress": "maybe"}), "relsph: config: output.progress must be one of auto, on, off, got 'maybe'"),
         (gubser(output={"times": 1.5}), "relsph: config: output.times must be a list, got 1.5"),
@@ -528,7 +528,7 @@ def test_resolved_yaml_round_trips(path: Path) -> None:
     # every key is written out, derived values as numbers
     assert set(data) == set(RunConfig.model_fields)
     assert set(data["time"]) == {"tau_end", "dt", "cfl", "dt_max", "integrator", "relaxation_factor"}
-    assert set(data["hydro"]) == {"shear", "bulk", "initial", "regulator"}
+    assert set(data["hydro"]) == {"charges", "shear", "bulk", "initial", "regulator"}
     # the second-order coefficients are written out as numbers
     assert all(v is not None for v in data["hydro"]["shear"]["coefficients"].values())
     assert all(v is not None for v in data["hydro"]["bulk"]["coefficients"].values())
@@ -630,7 +630,8 @@ def test_docs_list_every_key_with_its_default(heading: str, model: Any) -> None:
             continue  # unused axis for this type (or file: must be null), documented in prose
         assert f"`{name}`" in section, f"{heading}: key {name} is not documented"
         if name in documented:
-            assert documented[name] == field.default, f"{heading}: default of {name}"
+            default = field.default_factory() if field.default_factory is not None else field.default
+            assert documented[name] == default, f"{heading}: default of {name}"
     assert set(documented) <= set(model.model_fields), f"{heading}: documents unknown keys"
 
 
@@ -937,7 +938,7 @@ def test_make_settings_fails_loudly_without_a_field() -> None:
     class OldCore:
         Settings = OldSettings
 
-    with pytest.raises(RunError, match=r"^relsph: run: the compiled engine has no setting 'eos_T_ref'"):
+    with pytest.raises(RunError, match=r"^relsph: run: the compiled engine has no setting 'gradient_correction'"):
         make_settings(config_from_dict(gubser()), OldCore)
 
 

@@ -17,6 +17,8 @@ EXPECTED = {
     "bjorken_ideal.yaml",
     "bjorken_viscous.yaml",
     "gubser_viscous.yaml",
+    "gubser_charges.yaml",
+    "gubser_charges_bsq.yaml",
     "blob_cartesian.yaml",
     "gubser_ideal.yaml",
     "longitudinal_ideal.yaml",

@@ -77,7 +77,8 @@ def test_layout_and_units(tiny_run: tuple[Any, Any, dict[str, Any]]) -> None:
                 expected = "fm, fm" if key == "position" else SNAPSHOT_DATASETS[key].units
                 assert ds.attrs["units"] == expected, key
                 assert ds.shape[0] == 441
-                assert ds.shape == ((441, 2) if key in ("position", "u") else (441,))
+                columns = {"position": 2, "u": 2, "chemical_potential": 3, "charge_density": 3}
+                assert ds.shape == ((441, columns[key]) if key in columns else (441,))
                 assert np.all(np.isfinite(ds[()]))
             assert g["position"].attrs["columns"] == "x, y"
             assert g["u"].attrs["columns"] == "u^x, u^y"

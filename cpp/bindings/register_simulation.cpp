@@ -51,6 +51,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("h", &Settings::h)
       .def_readwrite("h_eta", &Settings::h_eta)
       .def_readwrite("skin", &Settings::skin)
+      .def_readwrite("gradient_correction", &Settings::gradient_correction)
       .def_readwrite("integrator", &Settings::integrator)
       .def_readwrite("dt", &Settings::dt)
       .def_readwrite("cfl", &Settings::cfl)
@@ -92,15 +93,22 @@ void register_simulation(py::module_& m) {
       .def_readwrite("max_inverse_reynolds", &Settings::max_inverse_reynolds)
       .def_readwrite("max_bulk_inverse_reynolds", &Settings::max_bulk_inverse_reynolds)
       .def_readwrite("freezeout", &Settings::freezeout)
-      .def_readwrite("freezeout_value", &Settings::freezeout_value);
+      .def_readwrite("freezeout_value", &Settings::freezeout_value)
+      .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.");
 
   py::class_<PySimulation>(m, "Simulation", "One event of the SPH engine.")
-      .def(py::init([](const Settings& s) { return PySimulation{relsph::make_simulation(s)}; }), py::arg("settings"))
+      .def(py::init([](const Settings& s, const std::optional<relsph::ChargedEquationOfState>& eos) {
+             return PySimulation{eos ? relsph::make_simulation(s, *eos) : relsph::make_simulation(s)};
+           }),
+           py::arg("settings"), py::arg("eos") = py::none(),
+           "eos: a charged EoS object (ChargedConformalEoS, ConformalDiagonalEoS, TanhConformalEoS, LatticeEoS, "
+           "EoSLadder); None: the closed-form uncharged EoS named by settings.eos_type.")
       .def(
           "initialise",
           [](PySimulation& self, const Array& position, const Array& u, const Array& cell_volume,
              const std::string& field, const Array& values, const std::optional<Array>& shear_stress,
-             const std::optional<Array>& bulk_pressure, bool navier_stokes) {
+             const std::optional<Array>& bulk_pressure, bool navier_stokes, const std::string& charge_field,
+             const std::optional<Array>& charges) {
             const int D = self.impl->dimension();
             if (position.ndim() < 1) throw relsph::Error("initialise: position must be an (N, D) array");
             const py::ssize_t n = position.shape(0);
@@ -110,17 +118,21 @@ void register_simulation(py::module_& m) {
             check_matrix(values, "values", n, 1);
             if (shear_stress) check_matrix(*shear_stress, "shear_stress", n, 10);
             if (bulk_pressure) check_matrix(*bulk_pressure, "bulk_pressure", n, 1);
+            if (charges) check_matrix(*charges, charge_field.c_str(), n, 3);
             self.impl->initialise(n, position.data(), u.data(), cell_volume.data(), field, values.data(),
                                   shear_stress ? shear_stress->data() : nullptr,
-                                  bulk_pressure ? bulk_pressure->data() : nullptr, navier_stokes);
+                                  bulk_pressure ? bulk_pressure->data() : nullptr, navier_stokes, charge_field,
+                                  charges ? charges->data() : nullptr);
           },
           py::arg("position"), py::arg("u"), py::arg("cell_volume"), py::arg("field"), py::arg("values"),
           py::arg("shear_stress") = py::none(), py::arg("bulk_pressure") = py::none(),
-          py::arg("navier_stokes") = false,
+          py::arg("navier_stokes") = false, py::arg("charge_field") = "chemical_potential",
+          py::arg("charges") = py::none(),
           "Set the initial state. position, u: (N, D); cell_volume, values: (N,); field: temperature [GeV], "
           "energy_density [GeV/fm^3] or entropy_density [1/fm^3]. Viscous runs: shear_stress (N, 10) and "
           "bulk_pressure (N,) in GeV/fm^3 (output layout), or navier_stokes=True for pi = 2 eta sigma, "
-          "Pi = -zeta theta.")
+          "Pi = -zeta theta. Charges: charges (N, 3), columns B, S, Q, holding charge_field chemical_potential [GeV] "
+          "(with field temperature) or charge_density [1/fm^3, rest frame] (with energy_density or entropy_density).")
       .def(
           "advance", [](PySimulation& self, double tau_target, long max_steps) { return self.impl->advance(tau_target, max_steps); },
           py::arg("tau_target"), py::arg("max_steps") = 1L << 40, py::call_guard<py::gil_scoped_release>(),
@@ -150,6 +162,9 @@ void register_simulation(py::module_& m) {
              std::copy(c.momentum.begin(), c.momentum.end(), mom.mutable_data());
              d["momentum"] = mom;
              d["entropy"] = c.entropy;
+             py::array_t<double> q(3);
+             std::copy(c.charges, c.charges + 3, q.mutable_data());
+             d["charges"] = q;
              return d;
            },
            "Conserved totals (GeV; per unit eta in (2+1)D Milne).")

@@ -1,7 +1,9 @@
-/// Simulation<D, Coords, Viscous>: the loops of one event. Formulas live in eom.hpp,
-/// viscous.hpp, kernel.hpp, transport.hpp and eos.hpp; this file applies them over the
+/// Simulation<D, Coords, Viscous, Charged>: the loops of one event. Formulas live in eom.hpp,
+/// viscous.hpp, kernel.hpp, transport.hpp and eos*.hpp; this file applies them over the
 /// particles and the neighbour list. Viscous = false compiles the ideal equations only: no
-/// viscous field is stored and no viscous term is evaluated.
+/// viscous field is stored and no viscous term is evaluated. Charged = false stores no specific
+/// charge and does no charge work (a charged EoS family may still serve an uncharged run at
+/// n = 0).
 #include "relsph/simulation.hpp"
 
 #include <omp.h>
@@ -9,12 +11,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "relsph/causality.hpp"
 #include "relsph/coordinates.hpp"
 #include "relsph/eom.hpp"
 #include "relsph/eos.hpp"
+#include "relsph/eos_engine.hpp"
 #include "relsph/freezeout.hpp"
 #include "relsph/error.hpp"
 #include "relsph/integrator.hpp"
@@ -40,7 +44,9 @@ constexpr int tetrad_axis(int k) {
   return (Coords::is_milne && D == 1) ? 3 : k + 1;
 }
 
-template <int D, class Coords, bool Viscous>
+constexpr const char* kChargeNames[3] = {"B", "S", "Q"};
+
+template <int D, class Coords, bool Viscous, bool Charged>
 class Simulation final : public SimulationBase {
   using Geo = Geometry<D, Coords>;
   using Kernel = KernelEvaluator<D, Coords>;
@@ -48,9 +54,11 @@ class Simulation final : public SimulationBase {
   static constexpr int kShear = StateLayout::kShearComponents;
 
  public:
-  Simulation(const Settings& settings, EquationOfState eos, TransportSettings transport)
+  Simulation(const Settings& settings, EquationOfState eos, std::optional<ChargedEquationOfState> charged_eos,
+             TransportSettings transport)
       : settings_(settings),
         eos_(eos),
+        ceos_(std::move(charged_eos)),
         transport_(transport),
         kernel_(settings.h, Geo::has_eta ? settings.h_eta : settings.h),
         integrator_(parse_rk_method(settings.integrator)),
@@ -58,17 +66,40 @@ class Simulation final : public SimulationBase {
         tau_(settings.tau0) {
     for (int k = 0; k < D; ++k) scale_[k] = (k == kEta) ? settings.h_eta : settings.h;
     for (int k = 0; k < D; ++k) axes_[k] = tetrad_axis<D, Coords>(k);
+    for (const std::string& c : settings.charges)
+      for (int X = 0; X < 3; ++X)
+        if (c == kChargeNames[X]) charge_on_[X] = true;
   }
 
   void initialise(Index n, const double* position, const double* u, const double* cell_volume,
                   const std::string& field, const double* values, const double* shear_stress,
-                  const double* bulk_pressure, bool navier_stokes) override {
+                  const double* bulk_pressure, bool navier_stokes, const std::string& charge_field,
+                  const double* charges) override {
     if (n <= 0) throw Error("initial state has no particles");
     if (field != "temperature" && field != "energy_density" && field != "entropy_density")
       throw Error("initial field must be temperature, energy_density or entropy_density, got '" + field + "'");
     if (!Viscous && (shear_stress || bulk_pressure || navier_stokes))
       throw Error("initial shear stress or bulk pressure given for an ideal run (hydro.shear and hydro.bulk are off)");
-    particles_.resize(D, n, Viscous);
+    if (charges && charge_field != "chemical_potential" && charge_field != "charge_density")
+      throw Error("initial charge field must be chemical_potential or charge_density, got '" + charge_field + "'");
+    if (charges && charge_field == "chemical_potential" && field != "temperature")
+      throw Error("initial chemical potentials go with field temperature; with " + field +
+                  " give charge_density instead");
+    if (charges && charge_field == "charge_density" && field == "temperature")
+      throw Error("initial charge densities go with field energy_density or entropy_density; with "
+                  "temperature give chemical_potential instead");
+    if (charges)
+      for (Index a = 0; a < n; ++a)
+        for (int X = 0; X < 3; ++X) {
+          const double c = charges[a * 3 + X];
+          if (!std::isfinite(c))
+            throw Error("initial state: particle " + std::to_string(a) + " has a non-finite " + charge_field);
+          if (c != 0.0 && !charge_on_[X])
+            throw Error("initial state: particle " + std::to_string(a) + " has " + charge_field + " " +
+                        kChargeNames[X] + " = " + format_number(c) + " but charge " + kChargeNames[X] +
+                        " is not evolved (hydro.charges)");
+        }
+    particles_.resize(D, n, Viscous, Charged, ceos_.has_value());
     const StateLayout& L = particles_.layout;
     double* y = particles_.state.data();
     for (Index a = 0; a < n; ++a) {
@@ -93,18 +124,53 @@ class Simulation final : public SimulationBase {
     rebuild_neighbours(y);
     density_pass(y, tau_);
     double* S = L.specific_entropy(y);
-    std::visit(
-        [&](const auto& eos) {
-          for (Index a = 0; a < n; ++a) {
-            Thermo th;
-            if (field == "temperature") th = eos.from_temperature(units::gev_to_inverse_fm(values[a]));
-            else if (field == "energy_density") th = eos.from_energy_density(units::gev_per_fm3_to_internal(values[a]));
-            else th = eos.from_entropy_density(values[a]);
-            const double sigma = particles_.sigma_star[a] / (Geo::jacobian(tau_) * particles_.gamma[a]);
-            S[a] = th.entropy_density / sigma;
-          }
-        },
-        eos_);
+    if (ceos_) {
+      auto& P = particles_;
+      for (Index a = 0; a < n; ++a) {
+        double c[3] = {0.0, 0.0, 0.0};
+        if (charges)
+          for (int X = 0; X < 3; ++X) c[X] = charges[a * 3 + X];
+        InversionResult r;
+        if (field == "temperature") {
+          const double mu[3] = {units::gev_to_inverse_fm(c[0]), units::gev_to_inverse_fm(c[1]), units::gev_to_inverse_fm(c[2])};
+          r = thermo_from_temperature_mu(*ceos_, units::gev_to_inverse_fm(values[a]), mu);
+        } else if (field == "energy_density") {
+          r = thermo_from_energy_density(*ceos_, units::gev_per_fm3_to_internal(values[a]), c);
+        } else {
+          r = thermo_from_entropy_density(*ceos_, values[a], c);
+        }
+        if (!usable(r))
+          throw Error("initial state: particle " + std::to_string(a) + ": the " + family_name(*ceos_) +
+                      " EoS has no state for " + field + " " + format_number(values[a]) +
+                      (charges ? " with the given " + charge_field : std::string()) + " (" + to_string(r.status) + ")");
+        const double sigma = P.sigma_star[a] / (Geo::jacobian(tau_) * P.gamma[a]);
+        S[a] = r.thermo.s / sigma;
+        P.temperature[a] = r.thermo.T;  // warm start of the first inversion
+        for (int X = 0; X < 3; ++X) {
+          P.chemical_potential[X * n + a] = r.thermo.mu[X];
+          // Charges not evolved have zero density (the inversion then finds their mu).
+          if constexpr (Charged) L.specific_charge(y, X)[a] = charge_on_[X] ? r.thermo.n[X] / sigma : 0.0;
+        }
+      }
+    } else {
+      if (charges)
+        for (Index a = 0; a < n; ++a)
+          for (int X = 0; X < 3; ++X)
+            if (charges[a * 3 + X] != 0.0)
+              throw Error("initial state has charges, but eos.type " + settings_.eos_type + " has none");
+      std::visit(
+          [&](const auto& eos) {
+            for (Index a = 0; a < n; ++a) {
+              Thermo th;
+              if (field == "temperature") th = eos.from_temperature(units::gev_to_inverse_fm(values[a]));
+              else if (field == "energy_density") th = eos.from_energy_density(units::gev_per_fm3_to_internal(values[a]));
+              else th = eos.from_entropy_density(values[a]);
+              const double sigma = particles_.sigma_star[a] / (Geo::jacobian(tau_) * particles_.gamma[a]);
+              S[a] = th.entropy_density / sigma;
+            }
+          },
+          eos_);
+    }
     L.globals(y)[kLongitudinalWork] = 0.0;
     if constexpr (Viscous) initialise_viscous(shear_stress, bulk_pressure, navier_stokes);
     steps_ = 0;
@@ -191,6 +257,29 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a) f.data[a] = particles_.weight[a] / particles_.sigma_star[a];
       out.push_back(std::move(f));
     }
+    {
+      // Charges: mu [GeV] and rest-frame n [1/fm^3], order B, S, Q (zero without charges);
+      // the EoS rung and inversion status per particle where a charged family is used.
+      NamedField mu{"chemical_potential", 3, std::vector<double>(3 * n, 0.0), false};
+      NamedField dens{"charge_density", 3, std::vector<double>(3 * n, 0.0), false};
+      if (ceos_)
+        for (Index a = 0; a < n; ++a)
+          for (int X = 0; X < 3; ++X) {
+            mu.data[a * 3 + X] = particles_.chemical_potential[X * n + a] * units::hbarc;
+            if constexpr (Charged) dens.data[a * 3 + X] = particles_.charge_density[X * n + a];
+          }
+      out.push_back(std::move(mu));
+      out.push_back(std::move(dens));
+      NamedField rung{"eos_rung", 1, std::vector<double>(n, 0.0), false};
+      NamedField status{"eos_status", 1, std::vector<double>(n, 0.0), false};
+      if (ceos_)
+        for (Index a = 0; a < n; ++a) {
+          rung.data[a] = particles_.eos_rung[a];
+          status.data[a] = particles_.eos_status[a];
+        }
+      out.push_back(std::move(rung));
+      out.push_back(std::move(status));
+    }
     if constexpr (Viscous) viscous_snapshot(y, out);
     return out;
   }
@@ -230,6 +319,13 @@ class Simulation final : public SimulationBase {
     c.longitudinal_work = L.globals(y)[kLongitudinalWork] * units::hbarc;
     for (int k = 0; k < D; ++k) c.momentum.push_back(mom[k] * units::hbarc);
     c.entropy = entropy;
+    if constexpr (Charged)
+      for (int X = 0; X < 3; ++X) {
+        const double* N = L.specific_charge(y, X);
+        double total = 0.0;
+        for (Index a = 0; a < n; ++a) total += particles_.weight[a] * N[a];
+        c.charges[X] = total;
+      }
     return c;
   }
 
@@ -242,6 +338,8 @@ class Simulation final : public SimulationBase {
     std::vector<std::string> names{"position", "u", "specific_entropy", "weight", "sigma_star", "gamma",
                                    "energy_density", "pressure", "entropy_density", "temperature",
                                    "sound_speed_squared"};
+    if (Charged) names.insert(names.end(), {"specific_charge", "charge_density"});
+    if (ceos_) names.push_back("chemical_potential");
     if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved"});
     return names;
   }
@@ -254,6 +352,9 @@ class Simulation final : public SimulationBase {
     if (name == "position") return {L.position(y, 0), n, D, n};
     if (name == "u") return {L.u(y, 0), n, D, n};
     if (name == "specific_entropy") return {L.specific_entropy(y), n, 1, n};
+    if (Charged && name == "specific_charge") return {L.specific_charge(y, 0), n, 3, n};
+    if (Charged && name == "charge_density") return {particles_.charge_density.data(), n, 3, n};
+    if (ceos_ && name == "chemical_potential") return {particles_.chemical_potential.data(), n, 3, n};
     if (Viscous && name == "bulk_pressure") return {L.bulk(y), n, 1, n};
     if (Viscous && name == "shear_evolved") return {L.shear(y, 0), n, kShear, n};
     auto one = [&](std::vector<double>& v) { return FieldView{v.data(), n, 1, n}; };
@@ -291,7 +392,7 @@ class Simulation final : public SimulationBase {
   /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
   /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
   /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 12;
+  static constexpr int kMaxPairFields = 20;
   template <class Body>
   void symmetric_pass(int fields, double* const* out, Body&& body) {
     const Index n = particles_.size();
@@ -379,13 +480,19 @@ class Simulation final : public SimulationBase {
     double* vgrad = Viscous ? particles_.velocity_gradient.data() : nullptr;
     const double inv_tau = 1.0 / tau;
     // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (u_b - u_a)^i grad_j W, kept
-    // in velocity_gradient and divided by sigma* below.
+    // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W;
+    // both are finished per particle below.
+    const bool correct = Viscous && settings_.gradient_correction;
+    double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
     double* out[kMaxPairFields];
     out[0] = sig;
     out[1] = dsig;
-    const int fields = Viscous ? 2 + D * D : 2;
-    if constexpr (Viscous)
+    const int fields = Viscous ? (correct ? 2 + 2 * D * D : 2 + D * D) : 2;
+    if constexpr (Viscous) {
       for (int m = 0; m < D * D; ++m) out[2 + m] = vgrad + static_cast<std::size_t>(m) * n;
+      if (correct)
+        for (int m = 0; m < D * D; ++m) out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
+    }
     symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
       double* as = acc[0];
       double* ads = acc[1];
@@ -399,6 +506,7 @@ class Simulation final : public SimulationBase {
         const double nua = nu[a];
         double sum = nua * w0, dsum = 0.0;
         double du[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a
+        double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
         for (Index p = off[a]; p < off[a + 1]; ++p) {
           const Index b = idx[p];
           double dx[D], g[Kernel::gradient_factors], grad[D], W;
@@ -427,19 +535,52 @@ class Simulation final : public SimulationBase {
                 acc[2 + i * D + j][b] += e * grad[j];
               }
             }
+            if (correct) {
+              // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
+              for (int i = 0; i < D; ++i) {
+                const double d = -nub * dx[i], e = -nua * dx[i];
+                for (int j = 0; j < D; ++j) {
+                  dl[i][j] += d * grad[j];
+                  acc[2 + D * D + i * D + j][b] += e * grad[j];
+                }
+              }
+            }
           }
         }
         as[a] += sum;
         ads[a] += dsum;
-        if constexpr (Viscous)
+        if constexpr (Viscous) {
           for (int i = 0; i < D; ++i)
             for (int j = 0; j < D; ++j) acc[2 + i * D + j][a] += du[i][j];
+          if (correct)
+            for (int i = 0; i < D; ++i)
+              for (int j = 0; j < D; ++j) acc[2 + D * D + i * D + j][a] += dl[i][j];
+        }
       }
     });
     if constexpr (Viscous) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
         const double inv_sum = 1.0 / sig[a];
+        if (correct) {
+          // Linear-exact gradient: G = A L^{-1} with A^i_k = sum nu (u_b - u_a)^i grad_k W and
+          // L^j_k = sum nu (x_b - x_a)^j grad_k W (L = 1 on an undistorted lattice, and the
+          // 1/sigma* of both cancels). Where L is far from invertible (a particle with
+          // neighbours on one side only) the plain difference form is kept.
+          Eigen::Matrix<double, D, D> A, L;
+          for (int i = 0; i < D; ++i)
+            for (int j = 0; j < D; ++j) {
+              A(i, j) = vgrad[(i * D + j) * n + a];
+              L(i, j) = lgrad[(i * D + j) * n + a] * inv_sum;
+            }
+          const double det = L.determinant();
+          if (std::isfinite(det) && det > kMinCorrectionDeterminant) {
+            const Eigen::Matrix<double, D, D> G = A * L.inverse();
+            for (int i = 0; i < D; ++i)
+              for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] = G(i, j) * inv_sum * (j == kEta ? inv_tau : 1.0);
+            continue;
+          }
+        }
         for (int i = 0; i < D; ++i)
           for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] *= inv_sum * (j == kEta ? inv_tau : 1.0);
       }
@@ -455,6 +596,8 @@ class Simulation final : public SimulationBase {
     const double* S = L.specific_entropy(y);
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
+    if (ceos_) charged_thermo_pass(y, tau);
+    else
     std::visit(
         [&](const auto& eos) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
@@ -491,6 +634,60 @@ class Simulation final : public SimulationBase {
             Z[(j * D + i) * n + a] = flux * inv_s2;
           }
       }
+    }
+  }
+
+  /// The thermodynamics through a charged EoS family (eos_engine.hpp): rest-frame densities
+  /// s = S sigma, n_X = N_X sigma, then (s, n) -> (T, mu) warm-started from each particle's
+  /// previous solution; the ladder rung and status are kept per particle. A particle no rung
+  /// can serve stops the run with an error naming it.
+  void charged_thermo_pass(const double* y, double tau) {
+    const StateLayout& L = particles_.layout;
+    const Index n = particles_.size();
+    const double* S = L.specific_entropy(y);
+    const double J = Geo::jacobian(tau);
+    auto& P = particles_;
+    ThermoBlock b;
+    b.s = P.entropy_density.data();
+    b.T = P.temperature.data();
+    b.e = P.energy_density.data();
+    b.p = P.pressure.data();
+    b.cs2 = P.sound_speed_squared.data();
+    b.dp_de = P.pressure_derivative_e.data();
+    for (int X = 0; X < 3; ++X) {
+      b.mu[X] = P.chemical_potential.data() + static_cast<std::size_t>(X) * n;
+      b.dp_dn[X] = P.pressure_derivative_n.data() + static_cast<std::size_t>(X) * n;
+      if constexpr (Charged) b.n[X] = P.charge_density.data() + static_cast<std::size_t>(X) * n;
+    }
+    b.rung = P.eos_rung.data();
+    b.status = P.eos_status.data();
+    Index bad = n;
+#pragma omp parallel reduction(min : bad) if (n > kParallelMin)
+    {
+      const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+      const Index lo = n * t / nt, hi = n * (t + 1) / nt;
+      for (Index a = lo; a < hi; ++a) {
+        const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+        P.entropy_density[a] = S[a] * sigma;
+        if constexpr (Charged)
+          for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = L.specific_charge(y, X)[a] * sigma;
+      }
+      const Index first = evaluate_thermo_block(*ceos_, b, lo, hi);
+      if (first >= 0) bad = std::min(bad, first);
+      for (Index a = lo; a < hi; ++a) {
+        const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+        P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
+        P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
+      }
+    }
+    if (bad < n) {
+      std::string densities = "s = " + format_number(P.entropy_density[bad]) + " 1/fm^3";
+      if constexpr (Charged)
+        for (int X = 0; X < 3; ++X)
+          densities += std::string(", n_") + kChargeNames[X] + " = " + format_number(P.charge_density[X * n + bad]);
+      throw Error("EoS inversion failed for particle " + std::to_string(bad) + " at tau = " + format_number(tau) +
+                  " fm/c after step " + std::to_string(steps_) + " (" + densities + ", " + family_name(*ceos_) +
+                  " EoS: " + to_string(static_cast<InversionStatus>(P.eos_status[bad])) + ")");
     }
   }
 
@@ -555,6 +752,8 @@ class Simulation final : public SimulationBase {
         dx[k][a] = k == kEta ? u[k] / (g * tau) : u[k] / g;
       }
       dS[a] = 0.0;
+      if constexpr (Charged)
+        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = 0.0;  // dN_X/dtau = 0 (no diffusion)
       if constexpr (Coords::is_milne) {
         // d(energy)/dtau = -sum nu (w u_hat_eta^2 + P)/sigma*  (tau^2 T^{eta eta} per volume)
         double ue2 = 0.0;
@@ -696,6 +895,15 @@ class Simulation final : public SimulationBase {
     p.s = P.entropy_density[a];
     p.T = P.temperature[a];
     p.cs2 = P.sound_speed_squared[a];
+    p.dp_de = ceos_ ? P.pressure_derivative_e[a] : p.cs2;
+    for (int X = 0; X < 3; ++X) {
+      p.mu[X] = p.N[X] = p.dp_dn[X] = 0.0;
+      if constexpr (Charged) {
+        p.mu[X] = P.chemical_potential[X * n + a];
+        p.N[X] = L.specific_charge(y, X)[a];
+        p.dp_dn[X] = P.pressure_derivative_n[X * n + a];
+      }
+    }
     p.tc = coefficients(a);
     p.shear = settings_.shear;
     p.bulk = settings_.bulk;
@@ -730,6 +938,8 @@ class Simulation final : public SimulationBase {
         P.acceleration[k * n + a] = acc[axes_[k] - 1];
       }
       L.specific_entropy(dydt)[a] = r.dS;
+      if constexpr (Charged)
+        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = 0.0;  // dN_X/dtau = 0 (no diffusion)
       L.bulk(dydt)[a] = r.dPi;
       for (int q = 0; q < kShear; ++q) L.shear(dydt, q)[a] = r.dp5[q];
       P.expansion_rate[a] = r.theta;
@@ -897,6 +1107,7 @@ class Simulation final : public SimulationBase {
     rec[10] = P.pressure[a];
     rec[11] = 0.0;
     for (int c = 0; c < 10; ++c) rec[12 + c] = 0.0;
+    for (int X = 0; X < 3; ++X) rec[22 + X] = ceos_ ? P.chemical_potential[X * P.size() + a] : 0.0;
     if constexpr (Viscous) {
       rec[11] = L.bulk(y)[a];
       if (settings_.shear) {
@@ -908,7 +1119,10 @@ class Simulation final : public SimulationBase {
       }
     }
   }
-  static constexpr int kRecord = 22;
+  static constexpr int kRecord = 25;
+  /// Smallest det L for which the gradient correction is applied (L = 1 in the bulk, about 1/2
+  /// per missing half-space at a free edge).
+  static constexpr double kMinCorrectionDeterminant = 0.7;
 
   void start_freezeout(const double* y) {
     const Index n = particles_.size();
@@ -997,6 +1211,7 @@ class Simulation final : public SimulationBase {
       el.P = before[10] + f * (now[10] - before[10]);
       el.Pi = before[11] + f * (now[11] - before[11]);
       for (int c = 0; c < 10; ++c) el.pi[c] = before[12 + c] + f * (now[12 + c] - before[12 + c]);
+      for (int X = 0; X < 3; ++X) el.mu[X] = before[22 + X] + f * (now[22 + X] - before[22 + X]);
       double grad[D];
       for (int k = 0; k < D; ++k) grad[k] = gradX[k * n + a];
       double advection = 0.0;
@@ -1041,6 +1256,7 @@ class Simulation final : public SimulationBase {
       e.data[i] = el.e * hb;
       P.data[i] = el.P * hb;
       Pi.data[i] = el.Pi * hb;
+      for (int X = 0; X < 3; ++X) mu.data[i * 3 + X] = el.mu[X] * hb;
       for (int c = 0; c < 10; ++c) pi.data[i * 10 + c] = el.pi[c] * hb;
     }
     return {x, ds, u, T, mu, e, P, pi, Pi};
@@ -1105,18 +1321,22 @@ class Simulation final : public SimulationBase {
     }
     const Index a = bad % n;
     const long long block = bad / n;
+    const long long nc = particles_.layout.charge_fields();
     const char* what = block < D ? "position"
                        : block < 2 * D ? "velocity"
                        : block == 2 * D ? "specific entropy"
-                       : block == 2 * D + 1 ? "bulk pressure"
-                                            : "shear stress";
+                       : block < 2 * D + 1 + nc ? "specific charge"
+                       : block == 2 * D + 1 + nc ? "bulk pressure"
+                                                 : "shear stress";
     throw Error(std::string("non-finite ") + what + " of particle " + std::to_string(a) + " at tau = " +
                 format_number(tau_) + " fm/c after step " + std::to_string(steps_) +
                 " (dt = " + format_number(last_dt_) + " fm/c)");
   }
 
   Settings settings_;
-  EquationOfState eos_;
+  EquationOfState eos_;                         ///< closed-form uncharged EoS (when ceos_ is empty)
+  std::optional<ChargedEquationOfState> ceos_;  ///< charged family, if the run uses one
+  bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   TransportSettings transport_;
   Kernel kernel_;
   std::vector<double> pair_factors_;  ///< kernel-gradient factors per half-list pair, from the density pass
@@ -1201,40 +1421,61 @@ TransportSettings make_transport(const Settings& s) {
   return t;
 }
 
-template <bool Viscous>
-std::unique_ptr<SimulationBase> make_for(const Settings& s, const EquationOfState& eos, const TransportSettings& t) {
+template <bool Viscous, bool Charged>
+std::unique_ptr<SimulationBase> make_for(const Settings& s, const EquationOfState& eos,
+                                         const std::optional<ChargedEquationOfState>& ceos, const TransportSettings& t) {
   const bool milne = s.coordinates == "milne";
   switch (s.dimension) {
     case 1:
-      if (milne) return std::make_unique<Simulation<1, Milne, Viscous>>(s, eos, t);
-      return std::make_unique<Simulation<1, Cartesian, Viscous>>(s, eos, t);
+      if (milne) return std::make_unique<Simulation<1, Milne, Viscous, Charged>>(s, eos, ceos, t);
+      return std::make_unique<Simulation<1, Cartesian, Viscous, Charged>>(s, eos, ceos, t);
     case 2:
-      if (milne) return std::make_unique<Simulation<2, Milne, Viscous>>(s, eos, t);
-      return std::make_unique<Simulation<2, Cartesian, Viscous>>(s, eos, t);
+      if (milne) return std::make_unique<Simulation<2, Milne, Viscous, Charged>>(s, eos, ceos, t);
+      return std::make_unique<Simulation<2, Cartesian, Viscous, Charged>>(s, eos, ceos, t);
     case 3:
-      if (milne) return std::make_unique<Simulation<3, Milne, Viscous>>(s, eos, t);
-      return std::make_unique<Simulation<3, Cartesian, Viscous>>(s, eos, t);
+      if (milne) return std::make_unique<Simulation<3, Milne, Viscous, Charged>>(s, eos, ceos, t);
+      return std::make_unique<Simulation<3, Cartesian, Viscous, Charged>>(s, eos, ceos, t);
     default:
       throw Error("dimension must be 1, 2 or 3, got " + std::to_string(s.dimension));
   }
 }
 
+void check_charges(const Settings& s) {
+  for (std::size_t i = 0; i < s.charges.size(); ++i) {
+    const std::string& c = s.charges[i];
+    if (c != "B" && c != "S" && c != "Q")
+      throw Error("hydro.charges[" + std::to_string(i) + "] must be B, S or Q, got '" + c + "'");
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.charges[j] == c) throw Error("hydro.charges lists " + c + " twice");
+  }
+}
+
+void check_common(const Settings& s);
+
+std::unique_ptr<SimulationBase> build(const Settings& s, const EquationOfState& eos,
+                                      const std::optional<ChargedEquationOfState>& ceos) {
+  check_charges(s);
+  if (s.charged() && !ceos)
+    throw Error("hydro.charges needs an EoS with charges; eos.type " + s.eos_type + " has none");
+  const TransportSettings transport = make_transport(s);
+  // The explicit instantiation matrix: (dimension) x (coordinates) x (ideal, viscous) x (charges off, on).
+  if (s.charged()) {
+    if (s.viscous()) return make_for<true, true>(s, eos, ceos, transport);
+    return make_for<false, true>(s, eos, ceos, transport);
+  }
+  if (s.viscous()) return make_for<true, false>(s, eos, ceos, transport);
+  return make_for<false, false>(s, eos, ceos, transport);
+}
+
 }  // namespace
 
+std::unique_ptr<SimulationBase> make_simulation(const Settings& s, const ChargedEquationOfState& eos) {
+  check_common(s);
+  return build(s, ConformalEoS{}, std::optional<ChargedEquationOfState>(eos));
+}
+
 std::unique_ptr<SimulationBase> make_simulation(const Settings& s) {
-  check_positive("sph.h", s.h);
-  check_positive("sph.h_eta", s.h_eta);
-  check_positive("time.cfl", s.cfl);
-  check_positive("time.dt_max", s.dt_max);
-  check_positive("time.relaxation_factor", s.relaxation_factor);
-  if (!(s.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.skin));
-  if (!(s.dt >= 0.0) || !std::isfinite(s.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.dt));
-  if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);
-  else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");
-  check_nonnegative("hydro.regulator.max_inverse_reynolds", s.max_inverse_reynolds);
-  FreezeoutCriterion::parse(s.freezeout, s.freezeout_value);
-  check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.max_bulk_inverse_reynolds);
-  parse_rk_method(s.integrator);
+  check_common(s);
   EquationOfState eos;
   if (s.eos_type == "conformal") {
     check_positive("eos.c", s.eos_c);
@@ -1248,14 +1489,29 @@ std::unique_ptr<SimulationBase> make_simulation(const Settings& s) {
   } else {
     throw Error("eos.type must be 'conformal' or 'constant_cs2', got '" + s.eos_type + "'");
   }
+  return build(s, eos, std::nullopt);
+}
+
+namespace {
+void check_common(const Settings& s) {
+  check_positive("sph.h", s.h);
+  check_positive("sph.h_eta", s.h_eta);
+  check_positive("time.cfl", s.cfl);
+  check_positive("time.dt_max", s.dt_max);
+  check_positive("time.relaxation_factor", s.relaxation_factor);
+  if (!(s.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.skin));
+  if (!(s.dt >= 0.0) || !std::isfinite(s.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.dt));
+  if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);
+  else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");
+  check_nonnegative("hydro.regulator.max_inverse_reynolds", s.max_inverse_reynolds);
+  FreezeoutCriterion::parse(s.freezeout, s.freezeout_value);
+  check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.max_bulk_inverse_reynolds);
+  parse_rk_method(s.integrator);
   if (s.threads < 0) throw Error("threads must be >= 0, got " + std::to_string(s.threads));
   if (s.threads > 0) omp_set_num_threads(s.threads);
   if (s.coordinates != "milne" && s.coordinates != "cartesian")
     throw Error("coordinates must be 'milne' or 'cartesian', got '" + s.coordinates + "'");
-  const TransportSettings transport = make_transport(s);
-  // The explicit instantiation matrix: (dimension) x (coordinates) x (ideal, viscous).
-  if (s.viscous()) return make_for<true>(s, eos, transport);
-  return make_for<false>(s, eos, transport);
 }
+}  // namespace
 
 }  // namespace relsph

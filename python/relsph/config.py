@@ -127,6 +127,20 @@ class GubserIC(_ICBase):
         description="semi-analytic viscous Gubser state (T_hat and pi from the Israel-Stewart "
         "Gubser ODE); null -> true when hydro.shear.model is not off",
     )
+    mu_over_T: list[float] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        description="mu_B/T, mu_S/T, mu_Q/T at rho = 0 (Gubser flow with charges, VGCC: "
+        "mu_hat_X = T_hat mu_X/T); nonzero entries need the charge in hydro.charges",
+    )
+
+    @field_validator("mu_over_T")
+    @classmethod
+    def _three(cls, v: list[float]) -> list[float]:
+        if len(v) != 3:
+            raise ValueError(f"must have 3 values (B, S, Q), got {len(v)}")
+        if not all(math.isfinite(x) for x in v):
+            raise ValueError("values must be finite")
+        return [float(x) for x in v]
 
     @classmethod
     def requirement(cls) -> tuple[Optional[int], Optional[str]]:
@@ -282,6 +296,11 @@ class SPHConfig(_Section):
     h: Optional[float] = Field(None, gt=0, description="fm; null -> 2 * spacing")
     h_eta: Optional[float] = Field(None, gt=0, description="null -> 2 * spacing_eta")
     skin: float = Field(0.1, ge=0, description="fraction of the support radius 2h")
+    gradient_correction: bool = Field(
+        False,
+        description="viscous runs: velocity gradients exact for linear flow on a distorted particle "
+        "set (more accurate pi, less exact total energy; docs/validation.md)",
+    )
 
 
 class TimeConfig(_Section):
@@ -334,15 +353,54 @@ class FreezeoutConfig(_Section):
         return float(self.energy_density) if self.energy_density is not None else 0.0
 
 
+#: The EoS families eos.type may name (docs/eos.md).
+EOS_TYPES = ("conformal", "constant_cs2", "conformal_diagonal", "tanh_conformal", "lattice")
+
+
 class EoSConfig(_Section):
-    type: Literal["conformal", "constant_cs2"] = "conformal"
-    c: float = Field(4.6332309550, gt=0, description="p = c T^4 (dimensionless)")
+    type: Literal["conformal", "constant_cs2", "conformal_diagonal", "tanh_conformal", "lattice"] = "conformal"
+    c: float = Field(
+        4.6332309550,
+        gt=0,
+        description="p = c T^4 at mu = 0 (dimensionless; conformal families, constant_cs2)",
+    )
+    T0: float = Field(1.0, gt=0, description="GeV; charged conformal families: T0 of X = (T/T0)^2 + ...")
+    mu0: list[float] = Field(
+        default_factory=lambda: [1.0, 1.0, 1.0],
+        description="GeV; charged conformal families: mu_B0, mu_S0, mu_Q0 (only T0/mu_X0 matters)",
+    )
+    Tc: float = Field(0.22, gt=0, description="GeV; tanh_conformal: f = (1 + tanh((T - Tc)/Ts))/2")
+    Ts: float = Field(0.12, gt=0, description="GeV; tanh_conformal width")
+    table: Optional[str] = Field(
+        None,
+        description="lattice: path of the HDF5 table; null = the cached default table, generated on "
+        "first use (docs/eos.md)",
+    )
+    fallback: bool = Field(
+        True,
+        description="lattice: fall back along lattice -> tanh_conformal -> conformal -> "
+        "conformal_diagonal where the lattice EoS fails (false: such a particle stops the run)",
+    )
+    T_switch: float = Field(0.145, gt=0, description="GeV; lattice: centre of the HRG -> lattice switch")
+    dT_switch: float = Field(0.02, gt=0, description="GeV; lattice: half-width of the switch")
+    mu_over_T_max: float = Field(2.5, gt=0, description="lattice: domain of the Taylor series, per charge")
+    T_match: float = Field(0.2, gt=0, description="GeV; lattice fallback: matching temperature of the ladder")
     cs2: Optional[float] = Field(
         None, description="constant_cs2 only: speed of sound squared, 0 < cs2 <= 1/3"
     )
     T_ref: float = Field(
         0.15, gt=0, description="GeV; constant_cs2 only: P = c T_ref^4 (T/T_ref)^(1 + 1/cs2)"
     )
+
+    @field_validator("mu0")
+    @classmethod
+    def _mu0(cls, v: list[float]) -> list[float]:
+        if len(v) != 3:
+            raise ValueError(f"must have 3 values (mu_B0, mu_S0, mu_Q0), got {len(v)}")
+        for x in v:
+            if not (math.isfinite(x) and x > 0):
+                raise ValueError(f"every value must be > 0, got {_num(x)}")
+        return [float(x) for x in v]
 
     @model_validator(mode="after")
     def _cs2(self) -> "EoSConfig":
@@ -504,10 +562,22 @@ class RegulatorConfig(_Section):
 
 
 class HydroConfig(_Section):
+    charges: list[Literal["B", "S", "Q"]] = Field(
+        default_factory=list,
+        description="conserved charges evolved (any of B, S, Q); [] = none, no charge work at all",
+    )
     shear: ShearConfig = Field(default_factory=ShearConfig)
     bulk: BulkConfig = Field(default_factory=BulkConfig)
     initial: Literal["auto", "zero", "navier_stokes", "analytic"] = "auto"
     regulator: RegulatorConfig = Field(default_factory=RegulatorConfig)
+
+    @field_validator("charges")
+    @classmethod
+    def _unique_charges(cls, v: list[str]) -> list[str]:
+        for c in set(v):
+            if v.count(c) > 1:
+                raise ValueError(f"lists {c} twice")
+        return list(v)
 
     @property
     def viscous(self) -> bool:
@@ -644,7 +714,26 @@ class RunConfig(_Section):
                 times.append(self.time.tau_end)
             self.output.times = times
         self._viscous_checks()
+        self._charge_checks()
         return self
+
+    def _charge_checks(self) -> None:
+        """Charges need an EoS that has them; initial chemical potentials need their charge."""
+        charges = self.hydro.charges
+        if charges and self.eos.type == "constant_cs2":
+            raise _Problem(
+                "hydro.charges needs an EoS with charges; eos.type constant_cs2 has none "
+                "(use conformal, conformal_diagonal, tanh_conformal or lattice)"
+            )
+        ic = self.initial_conditions
+        mu_over_T = getattr(ic, "mu_over_T", None)
+        if mu_over_T is not None:
+            for name, value in zip(("B", "S", "Q"), mu_over_T):
+                if value != 0.0 and name not in charges:
+                    raise _Problem(
+                        f"initial_conditions.mu_over_T gives mu_{name}/T = {_num(value)}, but charge "
+                        f"{name} is not in hydro.charges {list(charges)}"
+                    )
 
     def _viscous_checks(self) -> None:
         """Cross-checks of hydro, eos and initial_conditions: every mode named either works or

@@ -94,6 +94,28 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
         "coordinate volume nu/sigma* the particle represents (dx dy per unit eta_s in (2+1)D Milne; "
         "eta_s counts as 1; k = number of x, y, z axes); sum V f is the SPH integral of a density f",
     ),
+    "chemical_potential": Entry(
+        "N×3",
+        "GeV",
+        "chemical potentials mu_B, mu_S, mu_Q (zero in runs without charges)",
+    ),
+    "charge_density": Entry(
+        "N×3",
+        "1/fm^3",
+        "rest-frame charge densities n_B, n_S, n_Q (zero for charges not evolved)",
+    ),
+    "eos_rung": Entry(
+        "N",
+        "1",
+        "rung of the EoS fallback ladder that served the particle: 0 main EoS (lattice), "
+        "1 tanh_conformal, 2 conformal, 3 conformal_diagonal (0 for a single EoS family)",
+    ),
+    "eos_status": Entry(
+        "N",
+        "1",
+        "status of the particle's last EoS inversion: 0 ok, 1 not converged, 2 outside the "
+        "trusted domain (a physical solution, used), 3 invalid (0 for closed-form uncharged EoS)",
+    ),
     "shear_stress": Entry(
         "N×10",
         "GeV/fm^3",
@@ -137,6 +159,12 @@ CONSERVATION_DATASETS: dict[str, Entry] = {
         "rows×D", "GeV", "total momentum, one column per axis (per unit eta_s in (2+1)D Milne)"
     ),
     "entropy": Entry("rows", "1", "total entropy (per unit eta_s in (2+1)D Milne)"),
+    "charges": Entry(
+        "rows×3",
+        "1",
+        "total baryon number, strangeness and electric charge B, S, Q (per unit eta_s in (2+1)D "
+        "Milne; zero without charges)",
+    ),
 }
 
 FREEZEOUT_ATTRIBUTES: dict[str, Entry] = {
@@ -292,6 +320,8 @@ class OutputWriter:
                 ds.attrs["columns"] = ", ".join(velocity_columns(self.dimension, self.coordinates))
             elif key == "shear_stress":
                 ds.attrs["columns"] = ", ".join(shear_stress_columns(self.coordinates))
+            elif key in ("chemical_potential", "charge_density"):
+                ds.attrs["columns"] = "B, S, Q"
         self.n_snapshots += 1
         self._file.flush()
         return name

@@ -20,6 +20,7 @@ __all__ = [
     "RunResult",
     "run_simulation",
     "make_settings",
+    "make_engine",
     "initialise_arguments",
     "format_summary",
     "ProgressBar",
@@ -41,6 +42,8 @@ VISCOUS_DATASETS = (
     "causality",
     "expansion_rate",
 )
+#: Rungs of the EoS fallback ladder, in the engine's order (snapshot field eos_rung).
+EOS_RUNGS = ("lattice", "tanh_conformal", "conformal", "conformal_diagonal")
 #: The per-particle numbers whose run maxima the summary reports.
 MAXIMA = ("inverse_reynolds_shear", "inverse_reynolds_bulk", "knudsen_shear", "knudsen_bulk")
 CAUSALITY_CLASSES = ("causal", "undetermined", "acausal")
@@ -93,6 +96,12 @@ class RunResult:
     causality: dict[str, int] = field(default_factory=dict)
     #: largest value over all snapshots, per quantity: inverse_reynolds_shear, ..., knudsen_bulk
     maxima: dict[str, float] = field(default_factory=dict)
+    #: conserved charges evolved (``hydro.charges``)
+    charges: list[str] = field(default_factory=list)
+    #: EoS family the engine used (``eos.type``; ``lattice`` with fallback is the ladder)
+    eos: str = ""
+    #: particles per EoS ladder rung, per snapshot: {rung name: [count at each snapshot]}
+    eos_rungs: dict[str, list[int]] = field(default_factory=dict)
 
 
 def _core_module() -> Any:
@@ -133,6 +142,7 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
     if cfg.sph.h_eta is not None:
         s.h_eta = float(cfg.sph.h_eta)
     s.skin = float(cfg.sph.skin)
+    _set(s, "gradient_correction", bool(cfg.sph.gradient_correction))
     s.integrator = cfg.time.integrator
     s.dt = float(cfg.time.dt) if cfg.time.dt is not None else 0.0
     s.cfl = float(cfg.time.cfl)
@@ -186,6 +196,8 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
     _set(s, "phi1_ratio", float(bc.phi1))
     _set(s, "phi3_ratio", float(bc.phi3))
 
+    _set(s, "charges", list(cfg.hydro.charges))
+
     reg = cfg.hydro.regulator
     _set(s, "max_inverse_reynolds", float(reg.max_inverse_reynolds or 0.0))
     _set(s, "max_bulk_inverse_reynolds", float(reg.max_bulk_inverse_reynolds or 0.0))
@@ -197,12 +209,13 @@ def initialise_arguments(cfg: RunConfig, state: Any) -> dict[str, Any]:
     ``hydro.initial`` (see :meth:`RunConfig.viscous_initialisation`): ``navier_stokes=True``,
     or the initial conditions' ``shear_stress`` / ``bulk_pressure``. Empty for an ideal run."""
     mode = cfg.viscous_initialisation()
+    args = _charge_arguments(state)
     if mode == "none":
-        return {}
+        return args
     if mode == "zero":
-        return {"navier_stokes": False}
+        return {**args, "navier_stokes": False}
     if mode == "navier_stokes":
-        return {"navier_stokes": True}
+        return {**args, "navier_stokes": True}
     # analytic: the initial conditions carry the stresses (the config guarantees they exist)
     shear = getattr(state, "shear_stress", None)
     bulk = getattr(state, "bulk_pressure", None)
@@ -210,12 +223,30 @@ def initialise_arguments(cfg: RunConfig, state: Any) -> dict[str, Any]:
         raise RunError(
             "relsph: run: hydro.initial analytic, but the initial conditions carry no viscous state"
         )
-    args: dict[str, Any] = {"navier_stokes": False}
+    args["navier_stokes"] = False
     if shear is not None and cfg.hydro.shear.on:
         args["shear_stress"] = np.ascontiguousarray(shear, dtype=np.float64)
     if bulk is not None and cfg.hydro.bulk.on:
         args["bulk_pressure"] = np.ascontiguousarray(bulk, dtype=np.float64)
     return args
+
+
+def _charge_arguments(state: Any) -> dict[str, Any]:
+    """``charge_field`` / ``charges`` of ``Simulation.initialise`` when the state carries charges."""
+    charges = getattr(state, "charges", None)
+    if charges is None:
+        return {}
+    return {"charge_field": state.charge_field, "charges": np.ascontiguousarray(charges, dtype=np.float64)}
+
+
+def make_engine(cfg: RunConfig, core: Any = None) -> Any:
+    """A ``_core.Simulation`` for the configuration (settings and, where needed, the EoS object)."""
+    core = core if core is not None else _core_module()
+    from relsph.eos import engine_eos
+
+    settings = make_settings(cfg, core)
+    eos = engine_eos(cfg.eos, bool(cfg.hydro.charges))
+    return core.Simulation(settings) if eos is None else core.Simulation(settings, eos)
 
 
 def _thread_count(cfg: RunConfig) -> int:
@@ -317,9 +348,8 @@ def run_simulation(
     state = build_initial_conditions(cfg)
 
     try:
-        settings = make_settings(cfg, core)
         extra = initialise_arguments(cfg, state)
-        sim = core.Simulation(settings)
+        sim = make_engine(cfg, core)
         sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values, **extra)
     except core.EngineError as exc:
         raise RunError(str(exc)) from None
@@ -346,6 +376,8 @@ def run_simulation(
 
     viscous = cfg.hydro.viscous
     maxima: dict[str, float] = {}
+    ladder = cfg.eos.type == "lattice" and cfg.eos.fallback
+    eos_rungs: dict[str, list[int]] = {name: [] for name in EOS_RUNGS} if ladder else {}
 
     def record() -> None:
         nonlocal snapshot
@@ -354,6 +386,10 @@ def run_simulation(
             for key in MAXIMA:
                 if key in snapshot and snapshot[key].size:
                     maxima[key] = max(maxima.get(key, 0.0), float(np.max(snapshot[key])))
+        if ladder and "eos_rung" in snapshot:
+            codes = np.asarray(snapshot["eos_rung"]).astype(np.int64)
+            for k, name in enumerate(EOS_RUNGS):
+                eos_rungs[name].append(int(np.count_nonzero(codes == k)))
         writer.write_snapshot(float(sim.tau), snapshot)
         row = _conservation_row(sim)
         writer.append_conservation(row)
@@ -455,6 +491,9 @@ def run_simulation(
         regulated=int(getattr(sim, "regulated", 0)),
         causality=causality,
         maxima=maxima,
+        charges=list(cfg.hydro.charges),
+        eos=cfg.eos.type,
+        eos_rungs=eos_rungs,
     )
 
 
@@ -491,6 +530,13 @@ def conservation_changes(conservation: dict[str, np.ndarray]) -> dict[str, Any]:
     s = conservation.get("entropy")
     if s is not None and len(s):
         out["entropy"] = rel(float(s[-1]), float(s[0]))
+    q = conservation.get("charges")
+    if q is not None and len(q):
+        q = np.asarray(q).reshape(len(q), -1)
+        # change of each total charge, relative to its initial value (absolute where that is 0)
+        out["charges"] = [
+            (float(q[-1, k]) - float(q[0, k])) / (abs(float(q[0, k])) or 1.0) for k in range(q.shape[1])
+        ]
     return out
 
 
@@ -525,6 +571,13 @@ def format_summary(result: RunResult) -> str:
     for name, value in zip(axes, changes.get("momentum", [])):
         lines.append(f"    momentum {name:<6} / energy     {_fmt(value, '+.3e')}")
     lines.append(f"    entropy                      {_fmt(changes.get('entropy', math.nan), '+.3e')} (relative)")
+    if result.charges:
+        for name, value in zip(("B", "S", "Q"), changes.get("charges", [])):
+            if name in result.charges:
+                lines.append(f"    charge {name}                     {_fmt(value, '+.3e')} (relative)")
+    if result.eos_rungs:
+        last = ", ".join(f"{name} {counts[-1]}" for name, counts in result.eos_rungs.items() if counts)
+        lines.append(f"  EoS ladder (last snapshot)    {last}")
     if result.shear or result.bulk:
         sectors = [name for name, on in (("shear", result.shear), ("bulk", result.bulk)) if on]
         m = result.maxima

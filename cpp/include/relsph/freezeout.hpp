@@ -57,6 +57,7 @@ struct SurfaceElement {
   double dsigma[4];  ///< covariant dsigma_mu [fm^3], J included
   double u[4];       ///< u^tau, u^x, u^y, tau u^eta
   double T, e, P, Pi;
+  double mu[3];      ///< mu_B, mu_S, mu_Q (zero without charges)
   double pi[10];     ///< upper triangle 00 01 02 03 11 12 13 22 23 33
 };
 

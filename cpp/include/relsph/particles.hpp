@@ -3,7 +3,8 @@
 ///
 /// Primary fields (advanced by the integrator) live in one flat state vector, field after
 /// field, each field one contiguous array of n values (a D-vector field is D such arrays):
-///     [ position (D n) | u_hat (D n) | specific_entropy (n) | globals ]
+///     [ position (D n) | u_hat (D n) | specific_entropy (n) | [specific charges (3 n)]
+///       | [bulk (n) | shear (5 n)] | globals ]
 /// so that the integrator sees a single vector and NumPy can view any field without a copy.
 /// Constant fields (the SPH weight nu) and derived fields (recomputed from the state by every
 /// evaluation of the equations of motion) are separate arrays of n values.
@@ -24,16 +25,20 @@ enum GlobalSlot : int {
   kNumGlobals = 1
 };
 
-/// Offsets of the primary fields inside a state vector. Viscous runs add the bulk pressure
+/// Offsets of the primary fields inside a state vector. Charged runs add the specific charges
+/// N_X = n_X/sigma (X = B, S, Q; dimensionless per unit weight); viscous runs the bulk pressure
 /// Pi and the five evolved shear components (tetrad pi^{11}, pi^{12}, pi^{13}, pi^{22},
 /// pi^{23}, see viscous.hpp), all in internal units (1/fm^4).
 struct StateLayout {
   int D = 0;
   Index n = 0;
   bool viscous = false;
+  bool charged = false;
   static constexpr int kShearComponents = 5;
+  static constexpr int kCharges = 3;
 
-  int fields() const { return 2 * D + 1 + (viscous ? 1 + kShearComponents : 0); }
+  int charge_fields() const { return charged ? kCharges : 0; }
+  int fields() const { return 2 * D + 1 + charge_fields() + (viscous ? 1 + kShearComponents : 0); }
   std::size_t size() const { return static_cast<std::size_t>(fields() * n + kNumGlobals); }
   double* position(double* y, int k) const { return y + k * n; }
   const double* position(const double* y, int k) const { return y + k * n; }
@@ -41,10 +46,12 @@ struct StateLayout {
   const double* u(const double* y, int k) const { return y + (D + k) * n; }
   double* specific_entropy(double* y) const { return y + 2 * D * n; }
   const double* specific_entropy(const double* y) const { return y + 2 * D * n; }
-  double* bulk(double* y) const { return y + (2 * D + 1) * n; }
-  const double* bulk(const double* y) const { return y + (2 * D + 1) * n; }
-  double* shear(double* y, int q) const { return y + (2 * D + 2 + q) * n; }
-  const double* shear(const double* y, int q) const { return y + (2 * D + 2 + q) * n; }
+  double* specific_charge(double* y, int X) const { return y + (2 * D + 1 + X) * n; }
+  const double* specific_charge(const double* y, int X) const { return y + (2 * D + 1 + X) * n; }
+  double* bulk(double* y) const { return y + (2 * D + 1 + charge_fields()) * n; }
+  const double* bulk(const double* y) const { return y + (2 * D + 1 + charge_fields()) * n; }
+  double* shear(double* y, int q) const { return y + (2 * D + 2 + charge_fields() + q) * n; }
+  const double* shear(const double* y, int q) const { return y + (2 * D + 2 + charge_fields() + q) * n; }
   double* globals(double* y) const { return y + fields() * n; }
   const double* globals(const double* y) const { return y + fields() * n; }
 };
@@ -71,9 +78,18 @@ struct ParticleSet {
   std::vector<double> pressure_gradient;  ///< scratch, D n: (div of the momentum flux)_a / sigma*_a
   std::vector<double> coordinate_velocity;  ///< scratch, D n: dx^k/dtau
 
+  // Derived, runs with charges or a charged EoS family only (3 n: [X n + a], order B, S, Q).
+  std::vector<double> chemical_potential;  ///< mu_X [1/fm]; also the warm start of the inversion
+  std::vector<double> charge_density;      ///< n_X (rest frame) [1/fm^3]
+  std::vector<double> pressure_derivative_e;  ///< (dP/de) at fixed n (n values)
+  std::vector<double> pressure_derivative_n;  ///< (dP/dn_X) at fixed e [1/fm] (3 n)
+  std::vector<std::uint8_t> eos_rung;         ///< ladder rung per particle (0 = main EoS)
+  std::vector<std::uint8_t> eos_status;       ///< InversionStatus of the last evaluation
+
   // Derived, viscous runs only.
   std::vector<double> velocity_gradient;  ///< D*D n: grad_hat_j u^i (difference form), [(i D + j) n + a]
   std::vector<double> momentum_flux;      ///< D*D n: Sigma^{ji}/sigma*^2, [(j D + i) n + a]
+  std::vector<double> gradient_correction;  ///< D*D n: L^i_j = sum_b nu_b (x_b - x_a)^i grad_j W_ab
   std::vector<double> tau_pi, tau_Pi;     ///< relaxation times [fm]
   std::vector<double> expansion_rate;     ///< theta [1/fm]
   std::vector<double> shear_rate_squared; ///< sigma^{ab} sigma_{ab} [1/fm^2]
@@ -81,8 +97,8 @@ struct ParticleSet {
 
   Index size() const { return layout.n; }
 
-  void resize(int D, Index n, bool viscous) {
-    layout = StateLayout{D, n, viscous};
+  void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false) {
+    layout = StateLayout{D, n, viscous, charged};
     state.assign(layout.size(), 0.0);
     for (auto* f : {&weight, &sigma_star, &dsigma_star, &gamma, &energy_density, &pressure,
                     &entropy_density, &temperature, &sound_speed_squared, &enthalpy_per_sigma,
@@ -93,8 +109,16 @@ struct ParticleSet {
     const Index nv = viscous ? n : 0;
     velocity_gradient.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
     momentum_flux.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
+    gradient_correction.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
     acceleration.assign(static_cast<std::size_t>(D) * nv, 0.0);
     for (auto* f : {&tau_pi, &tau_Pi, &expansion_rate, &shear_rate_squared}) f->assign(nv, 0.0);
+    const Index nc = charged_eos ? n : 0;
+    chemical_potential.assign(static_cast<std::size_t>(3) * nc, 0.0);
+    charge_density.assign(static_cast<std::size_t>(3) * nc, 0.0);
+    pressure_derivative_e.assign(nc, 0.0);
+    pressure_derivative_n.assign(static_cast<std::size_t>(3) * nc, 0.0);
+    eos_rung.assign(nc, 0);
+    eos_status.assign(nc, 0);
   }
 };
 

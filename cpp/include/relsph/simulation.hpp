@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "relsph/eos_ladder.hpp"
 #include "relsph/particles.hpp"
 
 namespace relsph {
@@ -22,6 +23,12 @@ struct Settings {
   double h = 0.1;       ///< transverse smoothing length [fm] (Cartesian: every axis)
   double h_eta = 0.1;   ///< longitudinal smoothing length in eta_s (Milne only)
   double skin = 0.1;    ///< neighbour-list skin, fraction of the support radius
+  /// Viscous runs: velocity gradients exact for linear flow on any particle arrangement
+  /// (G = A L^{-1}, src/simulation.cpp density pass) instead of the plain difference form.
+  /// More accurate shear stress on a distorted particle set, but the gradient is then no
+  /// longer the adjoint of the pair-antisymmetric stress divergence, so the total energy of a
+  /// viscous run is conserved less well (docs/validation.md). Off by default.
+  bool gradient_correction = false;
   std::string integrator = "rk2";
   double dt = 0.0;      ///< fixed step [fm/c]; 0 = adaptive (CFL)
   double cfl = 0.25;    ///< adaptive dt = cfl min(h, tau h_eta) / max signal speed
@@ -51,10 +58,15 @@ struct Settings {
   double max_inverse_reynolds = 0.0;    ///< regulator bound on sqrt(pi:pi)/P; 0 = off
   double max_bulk_inverse_reynolds = 0.0;  ///< regulator bound on |Pi|/P; 0 = off
 
+  /// Conserved charges evolved, by name ("B", "S", "Q"; any subset). Empty: no charge work at
+  /// all. Charges not listed are zero everywhere.
+  std::vector<std::string> charges;
+
   std::string freezeout = "off";      ///< off | temperature | energy_density
   double freezeout_value = 0.15;      ///< [GeV] or [GeV/fm^3]
 
   bool viscous() const { return shear || bulk; }
+  bool charged() const { return !charges.empty(); }
 };
 
 /// A per-particle output field: n rows of `columns` values, row-major, in output units.
@@ -74,6 +86,7 @@ struct Conservation {
   double longitudinal_work = 0.0;
   std::vector<double> momentum;
   double entropy = 0.0;
+  double charges[3] = {0.0, 0.0, 0.0};  ///< total B, S, Q (per unit eta_s in (2+1)D Milne)
 };
 
 /// A zero-copy view of one SoA field: `components` arrays of `n` values, `stride` apart.
@@ -94,9 +107,13 @@ class SimulationBase {
   /// Viscous runs: shear_stress (n x 10, GeV/fm^3, output layout) and bulk_pressure (n,
   /// GeV/fm^3) may be null; navier_stokes = true sets pi = 2 eta sigma, Pi = -zeta theta
   /// from the engine's own gradients instead.
+  /// Charges: charges (n x 3, order B, S, Q) holds charge_field "chemical_potential" [GeV]
+  /// (with field temperature) or "charge_density" [1/fm^3, rest frame] (with energy_density or
+  /// entropy_density); null means mu = 0.
   virtual void initialise(Index n, const double* position, const double* u, const double* cell_volume,
                           const std::string& field, const double* values, const double* shear_stress,
-                          const double* bulk_pressure, bool navier_stokes) = 0;
+                          const double* bulk_pressure, bool navier_stokes, const std::string& charge_field,
+                          const double* charges) = 0;
   /// The freeze-out surface found so far: elements in output units (see docs/formats.md).
   virtual std::vector<NamedField> freezeout_surface() const = 0;
   /// Regulator actions so far (particles whose pi or Pi was scaled back).
@@ -122,8 +139,11 @@ class SimulationBase {
   virtual std::vector<std::pair<std::string, double>> timings() const = 0;
 };
 
-/// Validates the settings and builds the matching Simulation<D, Coords>; throws Error naming
-/// the offending setting otherwise.
+/// Validates the settings and builds the matching Simulation<D, Coords, Viscous, Charged>;
+/// throws Error naming the offending setting otherwise. The first form uses the closed-form
+/// uncharged EoS named by settings.eos_type (conformal, constant_cs2); the second any charged
+/// family (required when settings.charges is not empty; settings.eos_type is then ignored).
 std::unique_ptr<SimulationBase> make_simulation(const Settings& settings);
+std::unique_ptr<SimulationBase> make_simulation(const Settings& settings, const ChargedEquationOfState& eos);
 
 }  // namespace relsph

@@ -84,6 +84,9 @@ struct ParticleState {
   double S, Pi, p5[5];  ///< specific entropy, bulk pressure, evolved shear components
   double sigma_star, dsigma_star, J;
   double e, P, s, T, cs2;
+  /// Charges (zero when off): mu_X, specific charges N_X = n_X/sigma, and the EoS derivatives
+  /// dP/de at fixed n and dP/dn_X at fixed e (dp_de = c_s^2 without charges).
+  double mu[3], N[3], dp_de, dp_dn[3];
   TransportCoefficients tc;
   bool shear, bulk, vorticity;
 };
@@ -254,8 +257,15 @@ inline void momentum_rate(const ParticleState& p, const double* acc, const Parti
   const Dual J = p.milne ? Dual(p.tau, 1.0) : Dual(1.0);
   const Dual sigma = Dual(p.sigma_star, p.dsigma_star) / (J * u[0]);
   const Dual s = Dual(p.S, r.dS) * sigma;
-  // mu = 0: de = T ds, dP = c_s^2 de.
-  const Dual enthalpy(p.e + p.P + p.Pi, (1.0 + p.cs2) * p.T * s.d + r.dPi);
+  // de = T ds + sum_X mu_X dn_X and dP = (dP/de)_n de + sum_X (dP/dn_X)_e dn_X, with
+  // dn_X = N_X dsigma (N_X constant without diffusion); at mu = 0: dP = c_s^2 T ds.
+  double de = p.T * s.d, dP_charges = 0.0;
+  for (int X = 0; X < 3; ++X) {
+    const double dn = p.N[X] * sigma.d;
+    de += p.mu[X] * dn;
+    dP_charges += p.dp_dn[X] * dn;
+  }
+  const Dual enthalpy(p.e + p.P + p.Pi, de + p.dp_de * de + dP_charges + r.dPi);
   Dual pi[4][4];
   if (p.shear) {
     Dual p5[5];

@@ -28,6 +28,7 @@ __all__ = [
     "generate_table",
     "load_table",
     "make_eos",
+    "engine_eos",
 ]
 
 EOS_TYPES = ("conformal", "conformal_diagonal", "tanh_conformal", "lattice", "ladder")
@@ -67,3 +68,30 @@ def make_eos(type: str, table: Optional[Union[str, Path]] = None, **params: Any)
     if type == "lattice":
         return lattice
     return _core.EoSLadder(lattice, **ladder_params)
+
+
+def engine_eos(eos_cfg: Any, charged: bool):
+    """The EoS object a run hands to ``_core.Simulation`` for the ``eos`` section of a config, or
+    None where the engine's closed-form uncharged EoS serves (conformal or constant_cs2 without
+    charges: no root finding, no charge work).
+
+    ``eos.type lattice`` gives the fallback ladder unless ``eos.fallback`` is false.
+    """
+    kind = eos_cfg.type
+    if kind == "constant_cs2" or (kind == "conformal" and not charged):
+        return None
+    conformal = {"c": float(eos_cfg.c), "T0": float(eos_cfg.T0), "mu0": [float(v) for v in eos_cfg.mu0]}
+    if kind in ("conformal", "conformal_diagonal"):
+        return make_eos(kind, **conformal)
+    if kind == "tanh_conformal":
+        return make_eos(kind, Tc=float(eos_cfg.Tc), Ts=float(eos_cfg.Ts), **conformal)
+    lattice = {
+        "T_switch": float(eos_cfg.T_switch),
+        "dT_switch": float(eos_cfg.dT_switch),
+        "mu_over_T_max": float(eos_cfg.mu_over_T_max),
+    }
+    if not eos_cfg.fallback:
+        return make_eos("lattice", table=eos_cfg.table, **lattice)
+    return make_eos(
+        "ladder", table=eos_cfg.table, T_match=float(eos_cfg.T_match), Tc=float(eos_cfg.Tc), Ts=float(eos_cfg.Ts), **lattice
+    )

@@ -72,6 +72,24 @@ def build_initial_conditions(cfg: Any) -> InitialState:
     if kind == "bjorken":
         return analytic.bjorken(float(ic.T0), float(ic.eta_max), float(ic.spacing_eta))
     if kind == "gubser":
+        if cfg.hydro.charges:  # Gubser flow with charges (VGCC): T_hat, mu_hat, pibar from its ODE
+            from .gubser_charged import charged_gubser
+
+            shear = cfg.hydro.shear
+            viscous = bool(shear.on and getattr(ic, "viscous", True) is not False)
+            return charged_gubser(
+                float(ic.q),
+                float(ic.T_hat),
+                [float(v) for v in ic.mu_over_T],
+                float(ic.tau0),
+                float(ic.extent),
+                float(ic.spacing),
+                float(shear.eta_over_s) if viscous else 0.0,
+                float(shear.tau_pi_coefficient),
+                float(cfg.eos.c),
+                float(cfg.eos.T0),
+                [float(v) for v in cfg.eos.mu0],
+            )
         if getattr(ic, "viscous", False):  # viscous Gubser flow: T_hat and pi from the IS ODE
             from .gubser_viscous import viscous_gubser_from_config
 

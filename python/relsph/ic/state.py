@@ -9,7 +9,7 @@ the others with its equation of state; nothing in this package re-implements the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, NoReturn
+from typing import Literal, NoReturn, Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -17,6 +17,9 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 FieldName = Literal["temperature", "energy_density", "entropy_density"]
 FIELDS: tuple[str, ...] = ("temperature", "energy_density", "entropy_density")
+#: What ``InitialState.charges`` holds (columns B, S, Q): chemical potentials [GeV] or rest-frame
+#: charge densities [1/fm^3].
+CHARGE_FIELDS: tuple[str, ...] = ("chemical_potential", "charge_density")
 
 
 class InitialConditionError(ValueError):
@@ -82,6 +85,11 @@ class InitialState:
         Which quantity ``values`` holds: 'temperature', 'energy_density' or 'entropy_density'.
     values : ndarray[N]
         Rest-frame value of ``field`` in GeV, GeV/fm^3 or 1/fm^3.
+    charge_field : str or None
+        What ``charges`` holds: 'chemical_potential' (mu_B, mu_S, mu_Q in GeV) or
+        'charge_density' (n_B, n_S, n_Q in 1/fm^3, rest frame). None: no charges (mu = 0).
+    charges : ndarray[N, 3] or None
+        Columns B, S, Q; the engine completes the thermodynamics with its EoS.
     """
 
     position: FloatArray
@@ -89,6 +97,8 @@ class InitialState:
     cell_volume: FloatArray
     field: str
     values: FloatArray
+    charge_field: Optional[str] = None
+    charges: Optional[FloatArray] = None
 
     def __post_init__(self) -> None:
         def fail(message: str) -> NoReturn:
@@ -122,6 +132,17 @@ class InitialState:
             fail("cell_volume has entries <= 0")
         if np.any(values <= 0.0):
             fail(f"{self.field} has entries <= 0")
+        if (self.charges is None) != (self.charge_field is None):
+            fail("charges and charge_field must be given together")
+        if self.charges is not None:
+            if self.charge_field not in CHARGE_FIELDS:
+                fail(f"charge_field {self.charge_field!r} is not one of {', '.join(CHARGE_FIELDS)}")
+            charges = np.ascontiguousarray(self.charges, dtype=np.float64)
+            if charges.shape != (n, 3):
+                fail(f"charges has shape {charges.shape}, expected ({n}, 3) (columns B, S, Q)")
+            if not np.all(np.isfinite(charges)):
+                fail(f"{self.charge_field} has non-finite entries")
+            object.__setattr__(self, "charges", charges)
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "u", u)
         object.__setattr__(self, "cell_volume", cell_volume)
