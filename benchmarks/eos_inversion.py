@@ -8,7 +8,8 @@ Run by hand (single core unless --threads is given):
 Points: uniform T in [0.12, 0.5] GeV, mu_B in [-0.3, 0.3], mu_S in [-0.1, 0.1], mu_Q in
 [-0.05, 0.05] GeV, restricted to each family's domain. "cold": no guess (the family's own seed);
 "warm": the densities changed by 1% and the previous solution (T, mu) given as the guess (what a
-hydro step sees). Also from_entropy_densities (cold) and the forward evaluation
+hydro step sees). The same cold and warm for from_entropy_densities (the engine's path: it
+inverts (s, n) per particle with the previous (T, mu) as the guess), and the forward evaluation
 from_temperature_mu. Times are the best of --repeat calls through the vectorised binding (the
 Python overhead per call is included but negligible for 20000 points).
 """
@@ -83,24 +84,32 @@ def main(argv=None) -> int:
         t_cold, cold = best(lambda: eos.from_densities(e, nB, nS, nQ))
         guess = np.column_stack([t, m])
         t_warm, warm = best(lambda: eos.from_densities(1.01 * e, 1.01 * nB, 1.01 * nS, 1.01 * nQ, guess=guess))
-        t_s, ent = best(lambda: eos.from_entropy_densities(fwd["entropy_density"], nB, nS, nQ))
+        s = fwd["entropy_density"]
+        t_s, ent = best(lambda: eos.from_entropy_densities(s, nB, nS, nQ))
+        t_sw, ent_w = best(lambda: eos.from_entropy_densities(1.01 * s, 1.01 * nB, 1.01 * nS, 1.01 * nQ, guess=guess))
         results[name] = {
             "points": int(k),
             "forward_per_s": k / t_fwd,
             "cold_per_s": k / t_cold,
             "warm_per_s": k / t_warm,
             "entropy_cold_per_s": k / t_s,
+            "entropy_warm_per_s": k / t_sw,
             "cold_mean_evaluations": float(cold["iterations"].mean()),
             "warm_mean_evaluations": float(warm["iterations"].mean()),
+            "entropy_cold_mean_evaluations": float(ent["iterations"].mean()),
+            "entropy_warm_mean_evaluations": float(ent_w["iterations"].mean()),
             "cold_ok_fraction": float((cold["status"] == 0).mean()),
             "warm_ok_fraction": float((warm["status"] == 0).mean()),
             "entropy_ok_fraction": float((ent["status"] == 0).mean()),
+            "entropy_warm_ok_fraction": float((ent_w["status"] == 0).mean()),
         }
         r = results[name]
         print(
             f"{name:20s} {k:6d} pts  forward {r['forward_per_s']:10.3g}/s  cold {r['cold_per_s']:10.3g}/s "
             f"({r['cold_mean_evaluations']:.2f} evals)  warm {r['warm_per_s']:10.3g}/s "
-            f"({r['warm_mean_evaluations']:.2f} evals)  from s {r['entropy_cold_per_s']:10.3g}/s"
+            f"({r['warm_mean_evaluations']:.2f} evals)  from s cold {r['entropy_cold_per_s']:10.3g}/s "
+            f"({r['entropy_cold_mean_evaluations']:.2f})  warm {r['entropy_warm_per_s']:10.3g}/s "
+            f"({r['entropy_warm_mean_evaluations']:.2f})"
         )
     record = {
         "benchmark": "eos_inversion",

@@ -20,6 +20,8 @@ from relsph.config import (
     BulkCoefficients,
     BulkConfig,
     BufferConfig,
+    DijetSource,
+    FileSource,
     CcakeIC,
     Grid3dIC,
     TrentoIC,
@@ -527,7 +529,7 @@ def test_resolved_yaml_round_trips(path: Path) -> None:
     data = yaml.safe_load(text)
     # every key is written out, derived values as numbers
     assert set(data) == set(RunConfig.model_fields)
-    assert set(data["time"]) == {"tau_end", "dt", "cfl", "dt_max", "integrator", "relaxation_factor"}
+    assert set(data["time"]) == {"tau_end", "dt", "cfl", "dt_max", "integrator", "relaxation_factor", "deformation_factor"}
     assert set(data["hydro"]) == {"charges", "shear", "bulk", "initial", "regulator"}
     # the second-order coefficients are written out as numbers
     assert all(v is not None for v in data["hydro"]["shear"]["coefficients"].values())
@@ -618,6 +620,8 @@ def documented_defaults(section: str) -> dict[str, Any]:
         ("### `type: ccake`", CcakeIC),
         ("### `type: grid3d`", Grid3dIC),
         ("### `buffer`", BufferConfig),
+        ("### `type: dijet`", DijetSource),
+        ("### `type: file` — deposits", FileSource),
     ],
 )
 def test_docs_list_every_key_with_its_default(heading: str, model: Any) -> None:
@@ -639,7 +643,7 @@ def test_docs_top_level_keys() -> None:
     section = doc_section("## Top level")
     for name in RunConfig.model_fields:
         assert f"| `{name}` |" in section
-    assert documented_defaults(section) == {"dimension": 2, "coordinates": "milne", "threads": None}
+    assert documented_defaults(section) == {"dimension": 2, "coordinates": "milne", "threads": None, "sources": []}
 
 
 def test_docs_coefficient_sets_match_the_tables() -> None:

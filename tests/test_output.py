@@ -83,7 +83,8 @@ def test_layout_and_units(tiny_run: tuple[Any, Any, dict[str, Any]]) -> None:
             assert g["position"].attrs["columns"] == "x, y"
             assert g["u"].attrs["columns"] == "u^x, u^y"
         c = f["conservation"]
-        assert set(c) == set(CONSERVATION_DATASETS)
+        sources_only = {"deposited_energy", "deposited_momentum", "deposited_charges", "jet_energy"}
+        assert set(c) == set(CONSERVATION_DATASETS) - sources_only
         for key, ds in c.items():
             assert ds.attrs["units"] == CONSERVATION_DATASETS[key].units
             assert ds.shape[0] == 3  # one row per snapshot

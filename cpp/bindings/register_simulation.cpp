@@ -8,6 +8,7 @@
 
 #include "relsph/error.hpp"
 #include "relsph/simulation.hpp"
+#include "relsph/units.hpp"
 
 namespace py = pybind11;
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -40,9 +41,88 @@ py::dict fields_to_dict(const std::vector<relsph::NamedField>& fields) {
   return out;
 }
 
+template <class T>
+T get(const py::dict& d, const char* key, T fallback) {
+  return d.contains(key) ? d[key].cast<T>() : fallback;
+}
+
+template <std::size_t N>
+void get_array(const py::dict& d, const char* key, double (&out)[N]) {
+  if (!d.contains(key)) return;
+  const auto v = d[key].cast<std::vector<double>>();
+  if (v.size() != N)
+    throw relsph::Error(std::string("sources: '") + key + "' must have " + std::to_string(N) + " values, got " +
+                        std::to_string(v.size()));
+  for (std::size_t i = 0; i < N; ++i) out[i] = v[i];
+}
+
+/// A JetSource from a dict of its fields (config units; keys as in sources.hpp).
+relsph::JetSource jet_from_dict(const py::dict& d) {
+  relsph::JetSource j;
+  j.key = get<std::string>(d, "key", j.key);
+  j.tau_form = get<double>(d, "tau_form", j.tau_form);
+  get_array(d, "origin", j.origin);
+  get_array(d, "direction", j.direction);
+  j.energy = get<double>(d, "energy", j.energy);
+  j.dEdl0 = get<double>(d, "dEdl0", j.dEdl0);
+  j.s0 = get<double>(d, "s0", j.s0);
+  j.h_jet = get<double>(d, "h_jet", j.h_jet);
+  j.T_cut = get<double>(d, "T_cut", j.T_cut);
+  j.slab_width = get<double>(d, "slab_width", j.slab_width);
+  if (d.contains("deposition")) j.deposition = relsph::parse_deposition(d["deposition"].cast<std::string>(), j.key + ".deposition");
+  return j;
+}
+
+relsph::FileDeposit deposit_from_dict(const py::dict& d) {
+  relsph::FileDeposit f;
+  f.key = get<std::string>(d, "key", f.key);
+  f.tau = get<double>(d, "tau", f.tau);
+  get_array(d, "position", f.position);
+  f.dE = get<double>(d, "dE", f.dE);
+  get_array(d, "dp", f.dp);
+  get_array(d, "dn", f.dn);
+  f.duration = get<double>(d, "duration", f.duration);
+  f.h = get<double>(d, "h", f.h);
+  f.slab_width = get<double>(d, "slab_width", f.slab_width);
+  return f;
+}
+
+py::dict deposit_to_dict(const relsph::FileDeposit& f) {
+  py::dict d;
+  d["key"] = f.key;
+  d["tau"] = f.tau;
+  d["position"] = std::vector<double>(f.position, f.position + 3);
+  d["dE"] = f.dE;
+  d["dp"] = std::vector<double>(f.dp, f.dp + 3);
+  d["dn"] = std::vector<double>(f.dn, f.dn + 3);
+  d["duration"] = f.duration;
+  d["h"] = f.h;
+  d["slab_width"] = f.slab_width;
+  return d;
+}
+
 }  // namespace
 
 void register_simulation(py::module_& m) {
+  m.def(
+      "read_deposit_file",
+      [](const std::string& path, int dimension, const std::string& coordinates, const std::vector<std::string>& charges,
+         double duration, double h, double slab_width, const std::string& key) {
+        relsph::SourceGeometry g;
+        g.dimension = dimension;
+        g.milne = coordinates == "milne";
+        for (const auto& c : charges)
+          for (int X = 0; X < 3; ++X)
+            if (c == std::string(1, "BSQ"[X])) g.charge_evolved[X] = true;
+        py::list out;
+        for (const auto& f : relsph::read_deposit_file(path, g, duration, h, slab_width, key)) out.append(deposit_to_dict(f));
+        return out;
+      },
+      py::arg("path"), py::arg("dimension"), py::arg("coordinates"), py::arg("charges"), py::arg("duration"), py::arg("h"),
+      py::arg("slab_width"), py::arg("key"),
+      "Deposits of a source file (docs/sources.md): a list of dicts for Simulation.set_sources.");
+  m.def("sample_transverse_angles", &relsph::sample_transverse_angles, py::arg("seed"), py::arg("count"),
+        "Uniform angles in [0, 2 pi) from std::mt19937_64(seed), platform independent.");
   using relsph::Settings;
   py::class_<Settings>(m, "Settings", "Engine settings (fm, fm/c). See docs/engine_api.md.")
       .def(py::init<>())
@@ -90,6 +170,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("phi1_ratio", &Settings::phi1_ratio)
       .def_readwrite("phi3_ratio", &Settings::phi3_ratio)
       .def_readwrite("relaxation_factor", &Settings::relaxation_factor)
+      .def_readwrite("deformation_factor", &Settings::deformation_factor)
       .def_readwrite("max_inverse_reynolds", &Settings::max_inverse_reynolds)
       .def_readwrite("max_bulk_inverse_reynolds", &Settings::max_bulk_inverse_reynolds)
       .def_readwrite("freezeout", &Settings::freezeout)
@@ -134,6 +215,53 @@ void register_simulation(py::module_& m) {
           "Pi = -zeta theta. Charges: charges (N, 3), columns B, S, Q, holding charge_field chemical_potential [GeV] "
           "(with field temperature) or charge_density [1/fm^3, rest frame] (with energy_density or entropy_density).")
       .def(
+          "set_sources",
+          [](PySimulation& self, const py::list& jets, const py::list& deposits) {
+            std::vector<relsph::JetSource> js;
+            std::vector<relsph::FileDeposit> ds;
+            for (const auto& j : jets) js.push_back(jet_from_dict(j.cast<py::dict>()));
+            for (const auto& d : deposits) ds.push_back(deposit_from_dict(d.cast<py::dict>()));
+            self.impl->set_sources(js, ds);
+          },
+          py::arg("jets"), py::arg("deposits") = py::list(),
+          "Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy "
+          "[GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition "
+          "jet_velocity|fluid_velocity) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), "
+          "duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.")
+      .def(
+          "source_history",
+          [](const PySimulation& self) {
+            const auto h = self.impl->source_history();
+            const auto m = static_cast<py::ssize_t>(h.size());
+            py::array_t<double> tau(m), energy(m), s(m), T(m), rate(m), active(m), jet(m);
+            py::array_t<double> pos({m, static_cast<py::ssize_t>(3)});
+            const double hb = relsph::units::hbarc;
+            for (py::ssize_t i = 0; i < m; ++i) {
+              const auto& r = h[static_cast<std::size_t>(i)];
+              jet.mutable_at(i) = r.jet;
+              tau.mutable_at(i) = r.tau;
+              for (int k = 0; k < 3; ++k) pos.mutable_at(i, k) = r.position[k];
+              energy.mutable_at(i) = r.energy * hb;
+              s.mutable_at(i) = r.entropy_density;
+              T.mutable_at(i) = r.temperature * hb;
+              rate.mutable_at(i) = r.rate * hb;
+              active.mutable_at(i) = r.active ? 1.0 : 0.0;
+            }
+            py::dict d;
+            d["jet"] = jet;
+            d["tau"] = tau;
+            d["position"] = pos;
+            d["energy"] = energy;
+            d["entropy_density"] = s;
+            d["temperature"] = T;
+            d["energy_loss_rate"] = rate;
+            d["active"] = active;
+            return d;
+          },
+          "Jet records (one per jet at the start of every step): jet index, tau [fm/c], position (x, y [fm], eta "
+          "or z), energy [GeV], entropy_density [1/fm^3] and temperature [GeV] at the jet, energy_loss_rate dE/dl "
+          "[GeV/fm], active (0/1).")
+      .def(
           "advance", [](PySimulation& self, double tau_target, long max_steps) { return self.impl->advance(tau_target, max_steps); },
           py::arg("tau_target"), py::arg("max_steps") = 1L << 40, py::call_guard<py::gil_scoped_release>(),
           "Step until tau == tau_target (exactly) or max_steps steps; returns the steps taken.")
@@ -165,6 +293,18 @@ void register_simulation(py::module_& m) {
              py::array_t<double> q(3);
              std::copy(c.charges, c.charges + 3, q.mutable_data());
              d["charges"] = q;
+             if (c.sources) {
+               d["deposited_energy"] = c.deposited_energy;
+               py::array_t<double> dp(static_cast<py::ssize_t>(c.deposited_momentum.size()));
+               std::copy(c.deposited_momentum.begin(), c.deposited_momentum.end(), dp.mutable_data());
+               d["deposited_momentum"] = dp;
+               py::array_t<double> dn(3);
+               std::copy(c.deposited_charges, c.deposited_charges + 3, dn.mutable_data());
+               d["deposited_charges"] = dn;
+               py::array_t<double> je(static_cast<py::ssize_t>(c.jet_energy.size()));
+               std::copy(c.jet_energy.begin(), c.jet_energy.end(), je.mutable_data());
+               d["jet_energy"] = je;
+             }
              return d;
            },
            "Conserved totals (GeV; per unit eta in (2+1)D Milne).")

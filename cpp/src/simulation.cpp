@@ -99,7 +99,7 @@ class Simulation final : public SimulationBase {
                         kChargeNames[X] + " = " + format_number(c) + " but charge " + kChargeNames[X] +
                         " is not evolved (hydro.charges)");
         }
-    particles_.resize(D, n, Viscous, Charged, ceos_.has_value());
+    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0);
     const StateLayout& L = particles_.layout;
     double* y = particles_.state.data();
     for (Index a = 0; a < n; ++a) {
@@ -172,6 +172,13 @@ class Simulation final : public SimulationBase {
           eos_);
     }
     L.globals(y)[kLongitudinalWork] = 0.0;
+    if (sources_) {
+      sources_->initial_globals(L.globals(y) + kNumGlobals);
+      sources_->clear_history();
+      source_dP_.assign(static_cast<std::size_t>(D + 1) * n, 0.0);
+      source_dN_.assign(static_cast<std::size_t>(3) * n, 0.0);
+    }
+    step_start_ = tau_;
     if constexpr (Viscous) initialise_viscous(shear_stress, bulk_pressure, navier_stokes);
     steps_ = 0;
     refreshed_steps_ = -1;
@@ -191,11 +198,22 @@ class Simulation final : public SimulationBase {
     while (tau_ < tau_target && taken < max_steps) {
       const double remaining = tau_target - tau_;
       bool lands = false;
+      double event = std::numeric_limits<double>::infinity();
       auto choose_dt = [&](double) {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
         if (criterion_.enabled()) detect_crossings(particles_.state.data());
+        if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
         double dt = settings_.dt > 0.0 ? settings_.dt : cfl_step();
+        // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
+        if (sources_) {
+          const double next = sources_->next_event_time(tau_);
+          if (next < tau_target && next < tau_ + dt * (1.0 + 1e-12)) {
+            dt = next - tau_;
+            event = next;
+            return dt;
+          }
+        }
         // Hit output times exactly; a last step within 1e-9 of dt is merged into this one.
         if (dt >= remaining * (1.0 - 1e-9)) {
           dt = remaining;
@@ -205,8 +223,9 @@ class Simulation final : public SimulationBase {
         }
         return dt;
       };
+      step_start_ = tau_;
       const double dt = integrator_.step(tau_, particles_.state, rhs, choose_dt);
-      tau_ = lands ? tau_target : tau_ + dt;
+      tau_ = lands ? tau_target : (std::isfinite(event) ? event : tau_ + dt);
       last_dt_ = dt;
       ++steps_;
       ++taken;
@@ -231,6 +250,9 @@ class Simulation final : public SimulationBase {
     require_initialised();
     const double* y = particles_.state.data();
     refresh(y);
+    if (sources_ && sources_->jet_count() > 0 &&
+        (sources_->history().empty() || sources_->history().back().tau != tau_))
+      record_sources(y);  // the jets at the snapshot time (each step records its start)
     const Index n = particles_.size();
     const StateLayout& L = particles_.layout;
     std::vector<NamedField> out;
@@ -326,6 +348,18 @@ class Simulation final : public SimulationBase {
         for (Index a = 0; a < n; ++a) total += particles_.weight[a] * N[a];
         c.charges[X] = total;
       }
+    if (sources_) {
+      const double* gl = L.globals(y) + kNumGlobals;
+      c.sources = true;
+      c.deposited_energy = gl[sources_->deposited_energy_slot()] * units::hbarc;
+      for (int k = 0; k < D; ++k) {
+        // the eta component is the tetrad one (tau T^{0 eta}); times tau, like momentum[eta]
+        const double scale = (k == kEta) ? tau_ : 1.0;
+        c.deposited_momentum.push_back(gl[sources_->deposited_momentum_slot(k)] * units::hbarc * scale);
+      }
+      for (int X = 0; X < 3; ++X) c.deposited_charges[X] = gl[sources_->deposited_charge_slot(X)];
+      for (int j = 0; j < sources_->jet_count(); ++j) c.jet_energy.push_back(gl[sources_->jet_energy_slot(j)] * units::hbarc);
+    }
     return c;
   }
 
@@ -706,6 +740,7 @@ class Simulation final : public SimulationBase {
     const double t3 = omp_get_wtime();
     if constexpr (Viscous) stress_divergence_pass(y, tau);
     else pressure_gradient_pass(y);
+    if (sources_) source_pass(tau, y, dydt);
     const double t4 = omp_get_wtime();
     if constexpr (Viscous) viscous_update(tau, y, dydt);
     else ideal_update(tau, y, dydt);
@@ -714,6 +749,80 @@ class Simulation final : public SimulationBase {
     timings_[2] += t3 - t2;
     timings_[3] += t4 - t3;
     timings_[4] += omp_get_wtime() - t4;
+  }
+
+  // ---------------------------------------------------------------- sources
+
+  SourceInput source_input(const double* y) const {
+    const StateLayout& L = particles_.layout;
+    SourceInput in;
+    in.n = particles_.size();
+    for (int k = 0; k < D; ++k) {
+      in.position[k] = L.position(y, k);
+      in.u_hat[k] = L.u(y, k);
+    }
+    in.gamma = particles_.gamma.data();
+    in.weight = particles_.weight.data();
+    in.sigma_star = particles_.sigma_star.data();
+    in.entropy_density = particles_.entropy_density.data();
+    in.temperature = particles_.temperature.data();
+    in.h = settings_.h;
+    in.h_eta = settings_.h_eta;
+    return in;
+  }
+
+  /// Per-particle source rates of the state y at tau (after the density and thermo passes):
+  /// dP (1 + D arrays) and dN (3 arrays) into scratch, the source globals' rates into dydt.
+  void source_pass(double tau, const double* y, double* dydt) {
+    const Index n = particles_.size();
+    const StateLayout& L = particles_.layout;
+    double* dP[4] = {nullptr, nullptr, nullptr, nullptr};
+    for (int m = 0; m <= D; ++m) dP[m] = source_dP_.data() + static_cast<std::size_t>(m) * n;
+    double* dN[3] = {nullptr, nullptr, nullptr};
+    for (int X = 0; X < 3; ++X)
+      if (charge_on_[X]) dN[X] = source_dN_.data() + static_cast<std::size_t>(X) * n;
+    sources_->rates(tau, step_start_, source_input(y), L.globals(y) + kNumGlobals, L.globals(dydt) + kNumGlobals, dP,
+                    dN);
+  }
+
+  void record_sources(const double* y) { sources_->record(tau_, source_input(y), particles_.layout.globals(y) + kNumGlobals); }
+
+  void set_sources(const std::vector<JetSource>& jets, const std::vector<FileDeposit>& deposits) override {
+    if (initialised_) throw Error("sources must be set before initialise()");
+    if (jets.empty() && deposits.empty()) {
+      sources_.reset();
+      return;
+    }
+    SourceGeometry g;
+    g.dimension = D;
+    g.milne = Coords::is_milne;
+    for (int X = 0; X < 3; ++X) g.charge_evolved[X] = charge_on_[X];
+    sources_.emplace(g, jets, deposits);
+  }
+
+  std::vector<JetRecord> source_history() const override {
+    return sources_ ? sources_->history() : std::vector<JetRecord>{};
+  }
+
+  /// Specific rates from the sources for particle a: dS/dtau and dN_X/dtau (sources.hpp):
+  /// dS = (u_mu dP^mu - sum mu_X dN_X)/(nu T), dN_X = dN_X/nu.
+  void source_specific_rates(Index a, const double* y, double& dS, double (&dN)[3]) const {
+    const Index n = particles_.size();
+    const StateLayout& L = particles_.layout;
+    const double nu = particles_.weight[a];
+    double udP = particles_.gamma[a] * source_dP_[a];
+    for (int k = 0; k < D; ++k) udP -= L.u(y, k)[a] * source_dP_[static_cast<std::size_t>(k + 1) * n + a];
+    double mudN = 0.0;
+    for (int X = 0; X < 3; ++X) {
+      dN[X] = 0.0;
+      if constexpr (Charged) {
+        if (charge_on_[X]) {
+          dN[X] = source_dN_[static_cast<std::size_t>(X) * n + a] / nu;
+          mudN += particles_.chemical_potential[static_cast<std::size_t>(X) * n + a] * source_dN_[static_cast<std::size_t>(X) * n + a];
+        }
+      }
+    }
+    dS = (udP - mudN) / (nu * particles_.temperature[a]);
   }
 
   /// Ideal per-particle update: eom.hpp's closed-form solution of M du/dtau = r.
@@ -732,18 +841,36 @@ class Simulation final : public SimulationBase {
     }
     double* dS = L.specific_entropy(dydt);
     const auto& P = particles_;
+    const bool src = sources_.has_value();
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       const double g = P.gamma[a], cs2 = P.sound_speed_squared[a], w = P.enthalpy_per_sigma[a];
       const double expansion = P.dsigma_star[a] / P.sigma_star[a] - inv_tau;
+      // Sources (sources.hpp): momentum dP^k/nu, and the change of w/sigma they cause through
+      // dS and dN_X: d(w/sigma) = (w/sigma) c_s^2 dsigma/sigma + X_src with
+      // X_src = (1 + dP/de)(T dS + sum mu_X dN_X) + sum (dP/dn_X) dN_X.
+      double src_dS = 0.0, src_dN[3] = {0.0, 0.0, 0.0}, src_X = 0.0;
+      if (src) {
+        source_specific_rates(a, y, src_dS, src_dN);
+        const double dp_de = ceos_ ? P.pressure_derivative_e[a] : cs2;
+        double heat = P.temperature[a] * src_dS, dpn = 0.0;
+        if constexpr (Charged)
+          for (int X = 0; X < 3; ++X) {
+            heat += P.chemical_potential[X * n + a] * src_dN[X];
+            dpn += P.pressure_derivative_n[X * n + a] * src_dN[X];
+          }
+        src_X = (1.0 + dp_de) * heat + dpn;
+      }
       double u[D], r[D];
       for (int k = 0; k < D; ++k) {
         u[k] = uh[k][a];
         // F_k = -J grad_hat_k P / sigma*; along eta grad_hat = (1/tau) d_eta.
         const double G = P.pressure_gradient[k * n + a];
-        const double force = k == kEta ? -G : -J * G;
+        double force = k == kEta ? -G : -J * G;
+        if (src) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
         r[k] = force / w - cs2 * u[k] * expansion;
+        if (src) r[k] -= u[k] * src_X / w;
         if (k == kEta) r[k] -= u[k] * inv_tau;
       }
       eom::solve_velocity_system<D>(u, g * g, cs2, r);
@@ -751,9 +878,9 @@ class Simulation final : public SimulationBase {
         du[k][a] = r[k];
         dx[k][a] = k == kEta ? u[k] / (g * tau) : u[k] / g;
       }
-      dS[a] = 0.0;
+      dS[a] = src_dS;  // 0 without sources: ideal flow conserves S
       if constexpr (Charged)
-        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = 0.0;  // dN_X/dtau = 0 (no diffusion)
+        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = src_dN[X];  // no diffusion
       if constexpr (Coords::is_milne) {
         // d(energy)/dtau = -sum nu (w u_hat_eta^2 + P)/sigma*  (tau^2 T^{eta eta} per volume)
         double ue2 = 0.0;
@@ -904,6 +1031,8 @@ class Simulation final : public SimulationBase {
         p.dp_dn[X] = P.pressure_derivative_n[X * n + a];
       }
     }
+    p.source_dS = 0.0;
+    for (int X = 0; X < 3; ++X) p.source_dN[X] = 0.0;
     p.tc = coefficients(a);
     p.shear = settings_.shear;
     p.bulk = settings_.bulk;
@@ -917,16 +1046,21 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
+    const bool src = sources_.has_value();
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      const viscous::ParticleState p = particle_state(a, y, tau);
+      viscous::ParticleState p = particle_state(a, y, tau);
+      double src_dN[3] = {0.0, 0.0, 0.0};
+      if (src) source_specific_rates(a, y, p.source_dS, src_dN);
+      for (int X = 0; X < 3; ++X) p.source_dN[X] = src_dN[X];
       double Q[3], force[3] = {0, 0, 0};
       viscous::momentum(p, Q);
       for (int k = 0; k < D; ++k) {
         const int t = axes_[k];
         force[t - 1] = -J * P.pressure_gradient[k * n + a];
         if (Coords::is_milne && t == 3) force[2] -= Q[2] / tau;  // -T^{03}/sigma* (geometry)
+        if (src) force[t - 1] += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
       }
       double acc[3];
       viscous::ParticleRates r;
@@ -939,7 +1073,7 @@ class Simulation final : public SimulationBase {
       }
       L.specific_entropy(dydt)[a] = r.dS;
       if constexpr (Charged)
-        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = 0.0;  // dN_X/dtau = 0 (no diffusion)
+        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = src_dN[X];  // no diffusion
       L.bulk(dydt)[a] = r.dPi;
       for (int q = 0; q < kShear; ++q) L.shear(dydt, q)[a] = r.dp5[q];
       P.expansion_rate[a] = r.theta;
@@ -1270,10 +1404,10 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
-    double smax = 0.0, relax = std::numeric_limits<double>::infinity();
+    double smax = 0.0, relax = std::numeric_limits<double>::infinity(), strain = 0.0;
     const auto& P = particles_;
     const bool shear = settings_.shear, bulk = settings_.bulk;
-#pragma omp parallel for reduction(max : smax) reduction(min : relax) if (n > kParallelMin)
+#pragma omp parallel for reduction(max : smax, strain) reduction(min : relax) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       double u2 = 0.0;
       for (int k = 0; k < D; ++k) u2 += L.u(y, k)[a] * L.u(y, k)[a];
@@ -1282,12 +1416,19 @@ class Simulation final : public SimulationBase {
       if constexpr (Viscous) {
         if (shear) relax = std::min(relax, P.tau_pi[a]);
         if (bulk) relax = std::min(relax, P.tau_Pi[a]);
+        // deformation rate in the fluid frame: |theta| and sqrt(sigma:sigma) [1/fm]
+        strain = std::max(strain, std::max(std::abs(P.expansion_rate[a]), std::sqrt(std::max(0.0, P.shear_rate_squared[a]))));
       }
     }
     double length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau_ * settings_.h_eta : settings_.h);
     double dt = smax > 0.0 ? settings_.cfl * length / smax : settings_.dt_max;
     if (Viscous && std::isfinite(relax)) dt = std::min(dt, settings_.relaxation_factor * relax);
+    // Viscous runs: no particle deforms by more than deformation_factor in one step (the
+    // entropy production pi:sigma/T and the stresses' growth are then resolved where a
+    // source or a shock drives extreme gradients).
+    if (Viscous && settings_.deformation_factor > 0.0 && strain > 0.0)
+      dt = std::min(dt, settings_.deformation_factor / strain);
     dt = std::min(dt, settings_.dt_max);
     if (!(dt > 1e-9 * std::max(1.0, std::abs(tau_))))
       throw Error("adaptive time step collapsed to " + format_number(dt) + " fm/c at tau = " + format_number(tau_) +
@@ -1336,6 +1477,9 @@ class Simulation final : public SimulationBase {
   Settings settings_;
   EquationOfState eos_;                         ///< closed-form uncharged EoS (when ceos_ is empty)
   std::optional<ChargedEquationOfState> ceos_;  ///< charged family, if the run uses one
+  std::optional<SourceSet> sources_;            ///< source terms, if any (no source work otherwise)
+  std::vector<double> source_dP_, source_dN_;   ///< per-particle source rates of the last evaluation
+  double step_start_ = 0.0;                     ///< tau at the start of the current step
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   TransportSettings transport_;
   Kernel kernel_;

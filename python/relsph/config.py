@@ -312,6 +312,12 @@ class TimeConfig(_Section):
     relaxation_factor: float = Field(
         0.5, gt=0, le=1, description="adaptive dt <= factor * min(tau_pi, tau_Pi)"
     )
+    deformation_factor: float = Field(
+        0.2,
+        ge=0,
+        description="viscous runs, adaptive dt: no particle deforms by more than this in one step, "
+        "dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off",
+    )
 
 
 class OutputConfig(_Section):
@@ -328,6 +334,54 @@ class OutputConfig(_Section):
         if value is False:
             return "off"
         return value
+
+
+# --------------------------------------------------------------------------- sources (issue 5)
+
+
+class DijetSource(_Section):
+    """Two back-to-back jets formed at one point, moving at the speed of light in the transverse
+    plane and losing dE/dl = (s/s0) dE/dl|0 into the fluid (physics reference §8; docs/sources.md)."""
+
+    type: Literal["dijet"]
+    tau_form: Optional[float] = Field(None, description="fm/c; formation time; null = initial_conditions.tau0")
+    x: float = Field(0.0, description="fm; formation point")
+    y: float = Field(0.0, description="fm")
+    eta: float = Field(0.0, description="formation eta_s ((3+1)D Milne) or z [fm] ((3+1)D Cartesian)")
+    phi: Union[float, Literal["random"]] = Field(
+        0.0, description="rad; direction of the first jet (the second at phi + pi), or random (seed)"
+    )
+    seed: int = Field(0, ge=0, description="seed of phi: random")
+    energy: float = Field(100.0, gt=0, description="GeV; initial energy of each jet")
+    dEdl0: float = Field(30.0, ge=0, description="GeV/fm; dE/dl at s = s0")
+    s0: float = Field(200.0, gt=0, description="1/fm^3")
+    h_jet: float = Field(0.3, gt=0, description="fm; width of the deposition kernel")
+    T_cut: float = Field(0.15, ge=0, description="GeV; no deposition where T(x_jet) <= T_cut")
+    deposition: Literal["jet_velocity", "fluid_velocity"] = Field(
+        "jet_velocity",
+        description="jet_velocity: four-momentum along the jet (energy and momentum conserved); "
+        "fluid_velocity: along the local fluid velocity (pure heating)",
+    )
+    slab_width: Optional[float] = Field(
+        None,
+        gt=0,
+        description="(2+1)D: the source is spread over Delta eta (Milne) or Delta z [fm] (Cartesian); "
+        "null = 0.1 (Milne) or 1 fm (Cartesian); not used in (3+1)D",
+    )
+
+
+class FileSource(_Section):
+    """Deposits (tau, x, y, eta, dE, dp, dn_X) read from a text file, each released at a constant
+    rate over [tau, tau + duration) (docs/sources.md gives the format)."""
+
+    type: Literal["file"]
+    path: str = Field(description="text file, header 'tau x y eta dE dpx dpy dpeta dnB dnS dnQ'")
+    duration: float = Field(0.1, gt=0, description="fm/c; release time of each deposit")
+    h: float = Field(0.3, gt=0, description="fm; width of the deposition kernel")
+    slab_width: Optional[float] = Field(None, gt=0, description="as for dijet")
+
+
+Source = Annotated[Union[DijetSource, FileSource], Field(discriminator="type")]
 
 
 class FreezeoutConfig(_Section):
@@ -606,6 +660,7 @@ class RunConfig(_Section):
     eos: EoSConfig = Field(default_factory=EoSConfig)
     hydro: HydroConfig = Field(default_factory=HydroConfig)
     freezeout: FreezeoutConfig = Field(default_factory=FreezeoutConfig)
+    sources: list[Source] = Field(default_factory=list, description="source terms (jets, deposit files)")
 
     @field_validator("dimension", mode="after")
     @classmethod
@@ -715,7 +770,26 @@ class RunConfig(_Section):
             self.output.times = times
         self._viscous_checks()
         self._charge_checks()
+        self._source_checks()
         return self
+
+    def _source_checks(self) -> None:
+        """Sources need a transverse plane; defaults resolved (written out in the output)."""
+        if not self.sources:
+            return
+        if self.dimension == 1:
+            raise _Problem("sources need (2+1)D or (3+1)D (the jets move in the transverse plane), got dimension 1")
+        tau0 = self.initial_conditions.tau0
+        for i, src in enumerate(self.sources):
+            if src.slab_width is None:
+                src.slab_width = 0.1 if self.coordinates == "milne" else 1.0
+            if isinstance(src, DijetSource):
+                if src.tau_form is None:
+                    src.tau_form = float(tau0)
+                if not src.tau_form >= tau0:
+                    raise _Problem(
+                        f"sources[{i}].tau_form must be >= initial_conditions.tau0 = {_num(tau0)}, got {_num(src.tau_form)}"
+                    )
 
     def _charge_checks(self) -> None:
         """Charges need an EoS that has them; initial chemical potentials need their charge."""
@@ -906,6 +980,8 @@ def _dotted(loc: Iterable[Any]) -> str:
     # A discriminated union puts the tag in the location: initial_conditions.gubser.q
     if len(parts) >= 2 and parts[0] == "initial_conditions" and parts[1] in IC_TYPES:
         del parts[1]
+    if len(parts) >= 3 and parts[0] == "sources" and parts[2] in ("dijet", "file"):
+        del parts[2]
     out = ""
     for p in parts:
         if isinstance(p, int):
@@ -1133,7 +1209,21 @@ def config_from_dict(d: dict[str, Any], base_dir: str | Path | None = None) -> R
     except ValidationError as exc:
         raise _convert(exc) from None
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    return _resolve_external(_resolve_file(cfg, base), base)
+    return _resolve_sources(_resolve_external(_resolve_file(cfg, base), base), base)
+
+
+def _resolve_sources(cfg: RunConfig, base_dir: Path) -> RunConfig:
+    """Deposit files of ``sources``: relative paths are taken relative to the config's folder,
+    checked and stored absolute."""
+    for i, src in enumerate(cfg.sources):
+        if isinstance(src, FileSource):
+            p = Path(src.path).expanduser()
+            if not p.is_absolute():
+                p = base_dir / p
+            if not p.is_file():
+                raise ConfigError(f"sources[{i}].path: file not found: {p}")
+            src.path = str(p.resolve())
+    return cfg
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = ()) -> RunConfig:

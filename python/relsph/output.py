@@ -17,6 +17,7 @@ from typing import Any, Mapping
 
 import h5py
 import numpy as np
+import yaml
 
 __all__ = [
     "OutputError",
@@ -165,6 +166,28 @@ CONSERVATION_DATASETS: dict[str, Entry] = {
         "total baryon number, strangeness and electric charge B, S, Q (per unit eta_s in (2+1)D "
         "Milne; zero without charges)",
     ),
+    "deposited_energy": Entry(
+        "rows",
+        "GeV",
+        "runs with sources: energy the sources have given the fluid so far (cumulative, same "
+        "normalisation as energy); energy + longitudinal_work - deposited_energy is conserved",
+    ),
+    "deposited_momentum": Entry(
+        "rows×D", "GeV", "runs with sources: momentum given to the fluid so far, like momentum"
+    ),
+    "deposited_charges": Entry("rows×3", "1", "runs with sources: B, S, Q given to the fluid so far"),
+    "jet_energy": Entry("rows×jets", "GeV", "runs with jets: the energy each jet has left"),
+}
+
+SOURCES_DATASETS: dict[str, Entry] = {
+    "jet": Entry("M", "1", "jet index (two per di-jet, in the order of the config's sources)"),
+    "tau": Entry("M", "fm/c", "time of the record (the start of every step, and every snapshot)"),
+    "position": Entry("M×3", "fm, fm, 1 (Cartesian: fm, fm, fm)", "jet position x, y, eta_s (z)"),
+    "energy": Entry("M", "GeV", "energy the jet has left"),
+    "entropy_density": Entry("M", "1/fm^3", "SPH-interpolated entropy density at the jet"),
+    "temperature": Entry("M", "GeV", "SPH-interpolated temperature at the jet"),
+    "energy_loss_rate": Entry("M", "GeV/fm", "dE/dl = (s/s0) dE/dl|0 while active, else 0"),
+    "active": Entry("M", "1", "1 while the jet deposits (formed, energy left, T above T_cut)"),
 }
 
 FREEZEOUT_ATTRIBUTES: dict[str, Entry] = {
@@ -370,6 +393,19 @@ class OutputWriter:
             ds.attrs["columns"] = _columns(key, self.coordinates)
         self._file.flush()
 
+    def write_sources(self, history: Mapping[str, Any], entries: Any) -> None:
+        """Write (or replace) the ``sources`` group: the jets' records (``Simulation.source_history()``)
+        and, as attributes, each source entry of the config (YAML)."""
+        if "sources" in self._file:
+            del self._file["sources"]
+        g = self._file.create_group("sources")
+        g.attrs["config"] = yaml.safe_dump(entries, sort_keys=False)
+        for key, arr in history.items():
+            ds = g.create_dataset(key, data=np.asarray(arr))
+            entry = SOURCES_DATASETS.get(key)
+            ds.attrs["units"] = entry.units if entry is not None else "unknown"
+        self._file.flush()
+
     def set_run(self, **attrs: Any) -> None:
         """Set attributes of the ``run`` group (particles, steps, ..., status)."""
         for key, value in attrs.items():
@@ -473,5 +509,7 @@ def formats_tables_markdown() -> str:
         _table("`freezeout` attributes (present when the config has a freezeout criterion)",
                FREEZEOUT_ATTRIBUTES, "attribute"),
         _table("`freezeout` datasets (attribute `units` on each)", FREEZEOUT_DATASETS, "dataset"),
+        _table("`sources` datasets (runs with jets; attribute `units` on each; one row per jet and record)",
+               SOURCES_DATASETS, "dataset"),
     ]
     return "\n\n".join(parts) + "\n"

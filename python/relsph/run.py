@@ -157,6 +157,7 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
         _set(s, "eos_cs2", float(eos.cs2))
     _set(s, "eos_T_ref", float(eos.T_ref))
     _set(s, "relaxation_factor", float(cfg.time.relaxation_factor))
+    _set(s, "deformation_factor", float(cfg.time.deformation_factor))
     if cfg.freezeout.criterion != "off":
         _set(s, "freezeout", cfg.freezeout.criterion)
         _set(s, "freezeout_value", cfg.freezeout.value)
@@ -240,13 +241,55 @@ def _charge_arguments(state: Any) -> dict[str, Any]:
 
 
 def make_engine(cfg: RunConfig, core: Any = None) -> Any:
-    """A ``_core.Simulation`` for the configuration (settings and, where needed, the EoS object)."""
+    """A ``_core.Simulation`` for the configuration (settings, where needed the EoS object, and
+    the source terms of ``sources``)."""
     core = core if core is not None else _core_module()
     from relsph.eos import engine_eos
 
     settings = make_settings(cfg, core)
     eos = engine_eos(cfg.eos, bool(cfg.hydro.charges))
-    return core.Simulation(settings) if eos is None else core.Simulation(settings, eos)
+    sim = core.Simulation(settings) if eos is None else core.Simulation(settings, eos)
+    if cfg.sources:
+        jets, deposits = source_terms(cfg, core)
+        sim.set_sources(jets, deposits)
+    return sim
+
+
+def source_terms(cfg: RunConfig, core: Any = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The engine's jets and deposits (``Simulation.set_sources``) for ``cfg.sources``: two
+    back-to-back jets per dijet entry (exactly opposite directions), the deposits of each file."""
+    core = core if core is not None else _core_module()
+    jets: list[dict[str, Any]] = []
+    deposits: list[dict[str, Any]] = []
+    for i, src in enumerate(cfg.sources):
+        key = f"sources[{i}]"
+        if src.type == "dijet":
+            phi = float(core.sample_transverse_angles(int(src.seed), 1)[0]) if src.phi == "random" else float(src.phi)
+            c, s = math.cos(phi), math.sin(phi)
+            for direction in ((c, s), (-c, -s)):
+                jets.append(
+                    {
+                        "key": key,
+                        "tau_form": float(src.tau_form),
+                        "origin": [float(src.x), float(src.y), float(src.eta)],
+                        "direction": list(direction),
+                        "energy": float(src.energy),
+                        "dEdl0": float(src.dEdl0),
+                        "s0": float(src.s0),
+                        "h_jet": float(src.h_jet),
+                        "T_cut": float(src.T_cut),
+                        "slab_width": float(src.slab_width),
+                        "deposition": src.deposition,
+                    }
+                )
+        else:
+            deposits.extend(
+                core.read_deposit_file(
+                    src.path, int(cfg.dimension), cfg.coordinates, list(cfg.hydro.charges),
+                    float(src.duration), float(src.h), float(src.slab_width), key,
+                )
+            )
+    return jets, deposits
 
 
 def _thread_count(cfg: RunConfig) -> int:
@@ -456,6 +499,8 @@ def run_simulation(
             if not writer.closed:
                 if cfg.freezeout.criterion != "off":  # also after a failure: what it has
                     writer.write_freezeout(sim.freezeout_surface(), cfg.freezeout.criterion, cfg.freezeout.value)
+                if cfg.sources:
+                    writer.write_sources(sim.source_history(), [src.model_dump(mode="json") for src in cfg.sources])
                 run_attrs(status)
         finally:
             writer.close()
@@ -518,11 +563,21 @@ def conservation_changes(conservation: dict[str, np.ndarray]) -> dict[str, Any]:
         return out
     work = conservation.get("longitudinal_work", np.zeros_like(energy))
     total = energy + work
+    deposited = conservation.get("deposited_energy")
+    if deposited is not None and len(deposited):
+        # E_fluid(tau) + work - E_fluid(tau0) - deposited, relative to E_fluid(tau0) + deposited
+        out["deposited_energy"] = float(deposited[-1] - deposited[0])
+        balance = float(total[-1] - total[0]) - out["deposited_energy"]
+        out["energy_balance"] = balance / abs(float(total[0]) + out["deposited_energy"])
+        total = total - (deposited - deposited[0])
     out["energy"] = rel(float(total[-1]), float(total[0]))
     mom = conservation.get("momentum")
     if mom is not None and len(mom):
         mom = np.asarray(mom).reshape(len(mom), -1)
         scale = abs(float(total[0]))
+        dmom = conservation.get("deposited_momentum")
+        if dmom is not None and len(dmom):
+            mom = mom - np.asarray(dmom).reshape(len(dmom), -1)  # what the sources did not give
         out["momentum"] = [
             (float(mom[-1, k]) - float(mom[0, k])) / scale if scale else math.nan
             for k in range(mom.shape[1])
@@ -568,6 +623,11 @@ def format_summary(result: RunResult) -> str:
         "  conservation (last snapshot vs initial state):",
         f"    energy + longitudinal work   {_fmt(changes.get('energy', math.nan), '+.3e')} (relative)",
     ]
+    if "deposited_energy" in changes:
+        lines.append(f"    deposited by sources         {changes['deposited_energy']:.6g} GeV")
+        lines.append(
+            f"    E(tau) + work - E(tau0) - deposited   {_fmt(changes['energy_balance'], '+.3e')} (relative)"
+        )
     for name, value in zip(axes, changes.get("momentum", [])):
         lines.append(f"    momentum {name:<6} / energy     {_fmt(value, '+.3e')}")
     lines.append(f"    entropy                      {_fmt(changes.get('entropy', math.nan), '+.3e')} (relative)")

@@ -34,12 +34,13 @@ struct StateLayout {
   Index n = 0;
   bool viscous = false;
   bool charged = false;
+  int source_globals = 0;  ///< global slots of the source terms (sources.hpp), after kNumGlobals
   static constexpr int kShearComponents = 5;
   static constexpr int kCharges = 3;
 
   int charge_fields() const { return charged ? kCharges : 0; }
   int fields() const { return 2 * D + 1 + charge_fields() + (viscous ? 1 + kShearComponents : 0); }
-  std::size_t size() const { return static_cast<std::size_t>(fields() * n + kNumGlobals); }
+  std::size_t size() const { return static_cast<std::size_t>(fields() * n + kNumGlobals + source_globals); }
   double* position(double* y, int k) const { return y + k * n; }
   const double* position(const double* y, int k) const { return y + k * n; }
   double* u(double* y, int k) const { return y + (D + k) * n; }
@@ -97,8 +98,8 @@ struct ParticleSet {
 
   Index size() const { return layout.n; }
 
-  void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false) {
-    layout = StateLayout{D, n, viscous, charged};
+  void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false, int source_globals = 0) {
+    layout = StateLayout{D, n, viscous, charged, source_globals};
     state.assign(layout.size(), 0.0);
     for (auto* f : {&weight, &sigma_star, &dsigma_star, &gamma, &energy_density, &pressure,
                     &entropy_density, &temperature, &sound_speed_squared, &enthalpy_per_sigma,

@@ -12,6 +12,7 @@
 
 #include "relsph/eos_ladder.hpp"
 #include "relsph/particles.hpp"
+#include "relsph/sources.hpp"
 
 namespace relsph {
 
@@ -55,6 +56,7 @@ struct Settings {
   double tau_Pi_coefficient = 1.0 / 15.0, tau_Pi_min = 0.0;
   double delta_PiPi_ratio = 2.0 / 3.0, lambda_Pipi_ratio = 8.0 / 5.0, phi1_ratio = 0.0, phi3_ratio = 0.0;
   double relaxation_factor = 0.5;       ///< adaptive dt <= factor min(tau_pi, tau_Pi)
+  double deformation_factor = 0.2;      ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off
   double max_inverse_reynolds = 0.0;    ///< regulator bound on sqrt(pi:pi)/P; 0 = off
   double max_bulk_inverse_reynolds = 0.0;  ///< regulator bound on |Pi|/P; 0 = off
 
@@ -87,6 +89,13 @@ struct Conservation {
   std::vector<double> momentum;
   double entropy = 0.0;
   double charges[3] = {0.0, 0.0, 0.0};  ///< total B, S, Q (per unit eta_s in (2+1)D Milne)
+  // Runs with sources only (sources.hpp): what the fluid has received so far (cumulative, same
+  // normalisation as energy/momentum/charges) and the energy each jet has left [GeV].
+  bool sources = false;
+  double deposited_energy = 0.0;
+  std::vector<double> deposited_momentum;  ///< D values, like momentum
+  double deposited_charges[3] = {0.0, 0.0, 0.0};
+  std::vector<double> jet_energy;
 };
 
 /// A zero-copy view of one SoA field: `components` arrays of `n` values, `stride` apart.
@@ -114,6 +123,11 @@ class SimulationBase {
                           const std::string& field, const double* values, const double* shear_stress,
                           const double* bulk_pressure, bool navier_stokes, const std::string& charge_field,
                           const double* charges) = 0;
+  /// Source terms (jets, file deposits; sources.hpp), in config units. Must come before
+  /// initialise(); an empty set (no jets, no deposits) means no source work at all.
+  virtual void set_sources(const std::vector<JetSource>& jets, const std::vector<FileDeposit>& deposits) = 0;
+  /// One record per jet per step (at the start of each step) and per snapshot, internal units.
+  virtual std::vector<JetRecord> source_history() const = 0;
   /// The freeze-out surface found so far: elements in output units (see docs/formats.md).
   virtual std::vector<NamedField> freezeout_surface() const = 0;
   /// Regulator actions so far (particles whose pi or Pi was scaled back).

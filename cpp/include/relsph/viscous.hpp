@@ -87,6 +87,8 @@ struct ParticleState {
   /// Charges (zero when off): mu_X, specific charges N_X = n_X/sigma, and the EoS derivatives
   /// dP/de at fixed n and dP/dn_X at fixed e (dp_de = c_s^2 without charges).
   double mu[3], N[3], dp_de, dp_dn[3];
+  /// Source terms (sources.hpp): their specific entropy and charge rates (0 without sources).
+  double source_dS, source_dN[3];
   TransportCoefficients tc;
   bool shear, bulk, vorticity;
 };
@@ -241,7 +243,7 @@ inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
                        c.tau_Pi;
     r.dPi = DPi / gamma;
   }
-  r.dS = (r.pi_sigma - p.Pi * k.theta) / (gamma * sigma_rest * p.T);
+  r.dS = (r.pi_sigma - p.Pi * k.theta) / (gamma * sigma_rest * p.T) + p.source_dS;
 }
 
 /// Q^i = J T^{0i}/sigma* and its rate along the state's rates (dual numbers).
@@ -261,7 +263,7 @@ inline void momentum_rate(const ParticleState& p, const double* acc, const Parti
   // dn_X = N_X dsigma (N_X constant without diffusion); at mu = 0: dP = c_s^2 T ds.
   double de = p.T * s.d, dP_charges = 0.0;
   for (int X = 0; X < 3; ++X) {
-    const double dn = p.N[X] * sigma.d;
+    const double dn = p.N[X] * sigma.d + p.source_dN[X] * sigma.v;  // n = N sigma
     de += p.mu[X] * dn;
     dP_charges += p.dp_dn[X] * dn;
   }

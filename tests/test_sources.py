@@ -1,0 +1,322 @@
+"""Source terms: jets depositing energy, momentum and charge into the fluid (issue 5; physics
+reference §2, §8; docs/sources.md).
+
+- the engine's own module is checked by the standalone C++ program cpp/tests/test_sources.cpp
+  (compiled and run here);
+- bookkeeping through the whole engine: what the jets lose is what the fluid receives (to
+  round-off, every snapshot), and the fluid's energy change (source on minus off) equals the
+  deposit to 1e-3, converging at the integrator's order, in a static medium (Cartesian) and in
+  Bjorken flow (Milne);
+- the loss rate dE/dl|0 s/s0, the deposition direction (along the jet / along the fluid),
+  charge deposits, sources: [] = no key, a 500 GeV di-jet in viscous hydro, config errors.
+Measured numbers are quoted next to each bound.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from relsph import _core
+from relsph.config import ConfigError, config_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+HBARC = 0.1973269804
+
+
+@pytest.mark.slow
+def test_standalone_source_module(tmp_path: Path) -> None:
+    """cpp/tests/test_sources.cpp: weights sum to 1 (1e-14), totals = loss (1e-12), loss rate,
+    deposition directions, slab factor, switches, deposit windows, validation messages."""
+    cxx = shutil.which("g++") or shutil.which("c++")
+    if cxx is None:
+        pytest.skip("no C++ compiler")
+    exe = tmp_path / "test_sources"
+    eigen = "/usr/include/eigen3"
+    subprocess.run(
+        [cxx, "-std=c++17", "-O1", "-fopenmp", f"-I{ROOT / 'cpp/include'}", f"-I{eigen}",
+         str(ROOT / "cpp/tests/test_sources.cpp"), str(ROOT / "cpp/src/sources.cpp"), "-o", str(exe)],
+        check=True, capture_output=True, text=True,
+    )
+    result = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
+
+
+# ------------------------------------------------------------------------------------------
+# engine-level runs
+
+
+def box(milne: bool, T: float, dt: float, jets: list[dict[str, Any]] | None = None, deposits: list | None = None,
+        u: tuple[float, float] = (0.0, 0.0), charges: list[str] | None = None, integrator: str = "rk2",
+        viscous: bool = False, extent: float = 3.0, spacing: float = 0.1) -> Any:
+    s = _core.Settings()
+    s.dimension = 2
+    s.coordinates = "milne" if milne else "cartesian"
+    s.h = 2 * spacing
+    s.tau0 = 0.6 if milne else 0.0
+    s.dt = dt
+    s.integrator = integrator
+    if viscous:
+        s.shear = True
+        s.eta_over_s = 0.2
+    if charges:
+        s.charges = charges
+    from relsph.eos import make_eos
+
+    sim = _core.Simulation(s, make_eos("conformal")) if charges else _core.Simulation(s)
+    if jets is not None or deposits is not None:
+        sim.set_sources(jets or [], deposits or [])
+    x = np.arange(-extent, extent + 1e-9, spacing)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel()])
+    n = len(pos)
+    vel = np.tile(np.asarray(u, dtype=float), (n, 1))
+    extra: dict[str, Any] = {}
+    if charges:
+        extra = {"charge_field": "chemical_potential", "charges": np.zeros((n, 3))}
+    sim.initialise(pos, vel, np.full(n, spacing**2), "temperature", np.full(n, T), **extra)
+    return sim
+
+
+def jet(**over: Any) -> dict[str, Any]:
+    d = {"key": "sources[0]", "tau_form": 0.0, "origin": [-0.5, 0.0, 0.0], "direction": [1.0, 0.0], "energy": 100.0,
+         "T_cut": 0.1, "slab_width": 1.0, "deposition": "jet_velocity"}
+    d.update(over)
+    return d
+
+
+def energy_gain(on: Any, off: Any, tau: float) -> tuple[float, dict, dict]:
+    a0, b0 = off.conservation(), on.conservation()
+    off.advance(tau)
+    on.advance(tau)
+    a1, b1 = off.conservation(), on.conservation()
+    gain = (b1["energy"] + b1["longitudinal_work"] - b0["energy"] - b0["longitudinal_work"]) - (
+        a1["energy"] + a1["longitudinal_work"] - a0["energy"] - a0["longitudinal_work"])
+    return gain, b0, b1
+
+
+def test_static_medium_loss_rate_and_bookkeeping() -> None:
+    """Uniform static medium at T = 0.3 GeV: the jet loses dE/dl|0 s/s0; jet energy + deposited
+    energy (slab 1 fm) is the initial energy to round-off at every step."""
+    sim = box(False, 0.3, 0.02, [jet()])
+    s = 4 * 4.6332309550 * (0.3 / HBARC) ** 3  # conformal s(T) [1/fm^3]
+    history = []
+    for k in range(1, 11):
+        sim.advance(0.02 * k)
+        c = sim.conservation()
+        history.append(c["jet_energy"][0] + c["deposited_energy"])
+    np.testing.assert_allclose(history, 100.0, rtol=1e-12, atol=0)  # measured 1e-15
+    h = sim.source_history()
+    assert h["energy_loss_rate"][0] == pytest.approx(30.0 * s / 200.0, rel=1e-3)  # measured 2e-6
+    assert h["entropy_density"][0] == pytest.approx(s, rel=1e-3)
+    np.testing.assert_allclose(h["position"][:, 0], -0.5 + h["tau"], rtol=0, atol=1e-12)  # speed of light
+    assert np.all(np.diff(h["energy"]) < 0) and np.all(h["active"] == 1)
+
+
+def test_static_medium_energy_and_momentum_to_the_fluid() -> None:
+    """Source on minus off: the fluid gains the deposited energy (1e-3, order 2 in dt for rk2);
+    along-jet deposition gives it momentum = deposited energy along the jet."""
+    diffs = []
+    for dt in (0.04, 0.02, 0.01):
+        gain, _, b1 = energy_gain(box(False, 0.3, dt, [jet()]), box(False, 0.3, dt), 1.0)
+        diffs.append(abs(gain / b1["deposited_energy"] - 1))
+        p = b1["momentum"]
+        assert p[0] == pytest.approx(b1["deposited_momentum"][0], rel=1e-3)
+        assert b1["deposited_momentum"][0] == pytest.approx(b1["deposited_energy"], rel=1e-13)  # |J^x| = J^0
+        assert abs(p[1]) < 1e-10 * p[0]
+    # measured 2.0e-4, 7.6e-5, 2.2e-5
+    assert diffs[1] < 1e-3 and diffs[2] < diffs[1] < diffs[0]
+    assert math.log2(diffs[1] / diffs[2]) > 1.6, diffs
+
+
+def test_static_medium_rk4_order() -> None:
+    diffs = []
+    for dt in (0.04, 0.02):
+        gain, _, b1 = energy_gain(box(False, 0.3, dt, [jet()], integrator="rk4"), box(False, 0.3, dt, integrator="rk4"), 0.8)
+        diffs.append(abs(gain / b1["deposited_energy"] - 1))
+    assert diffs[1] < 1e-4 and diffs[0] / diffs[1] > 4, diffs  # measured above second order
+
+
+def test_fluid_velocity_deposition_has_no_momentum_in_the_fluid_frame() -> None:
+    """In a uniformly moving medium (u^x = 0.5) a jet along y with fluid_velocity deposition gives
+    momentum = v_fluid x energy (nothing in the fluid frame); jet_velocity gives it along y."""
+    u = 0.5
+    v = u / math.sqrt(1 + u * u)
+    # Each evaluation deposits dP^i = v^i dP^0 exactly; within a step the heated particles start
+    # to accelerate (heating uniform in the lab time is not uniform in the fluid frame), so the
+    # ratio deviates by O(dt): 1.5e-4 at dt = 1e-3, 1.5e-6 at dt = 1e-5.
+    dt = 1e-5
+    fluid = box(False, 0.3, dt, [jet(direction=[0.0, 1.0], origin=[0.0, -0.5, 0.0], deposition="fluid_velocity")], u=(u, 0.0))
+    fluid.advance(dt)
+    c = fluid.conservation()
+    assert c["deposited_momentum"][0] == pytest.approx(v * c["deposited_energy"], rel=1e-5)
+    assert abs(c["deposited_momentum"][1]) < 1e-9 * c["deposited_energy"]
+    along = box(False, 0.3, dt, [jet(direction=[0.0, 1.0], origin=[0.0, -0.5, 0.0])], u=(u, 0.0))
+    along.advance(dt)
+    c = along.conservation()
+    assert c["deposited_momentum"][1] == pytest.approx(c["deposited_energy"], rel=1e-13)
+    assert c["deposited_momentum"][0] == 0.0
+
+
+def test_bjorken_medium_milne() -> None:
+    """A jet in (2+1)D Bjorken flow (Milne, tau0 = 0.6): jet energy + Delta eta x deposited =
+    initial to round-off; the fluid's extra energy (+ work) equals the deposit to 1e-3."""
+    j = jet(tau_form=0.6, slab_width=0.1)
+    on, off = box(True, 0.4, 0.01, [j]), box(True, 0.4, 0.01)
+    gain, b0, b1 = energy_gain(on, off, 1.6)
+    assert b1["jet_energy"][0] + 0.1 * b1["deposited_energy"] == pytest.approx(100.0, rel=1e-12)
+    assert b1["jet_energy"][0] < 95.0  # it did lose energy
+    assert abs(gain / b1["deposited_energy"] - 1) < 1e-3  # measured 1.6e-4
+
+
+def test_charge_deposit_appears_in_total_baryon_number(tmp_path: Path) -> None:
+    path = tmp_path / "deposits.txt"
+    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 3.0 0.0 0.0\n")
+    deposits = _core.read_deposit_file(str(path), 2, "cartesian", ["B"], 0.1, 0.3, 1.0, "sources[0]")
+    sim = box(False, 0.3, 0.01, [], deposits, charges=["B"])
+    assert sim.conservation()["charges"][0] == 0.0
+    sim.advance(0.3)
+    c = sim.conservation()
+    assert c["deposited_charges"][0] == pytest.approx(3.0, rel=1e-13)  # the whole window lies inside
+    assert c["charges"][0] == pytest.approx(c["deposited_charges"][0], rel=1e-12)
+    assert c["deposited_energy"] == pytest.approx(2.0, rel=1e-13)
+    snap = sim.snapshot()
+    assert snap["charge_density"][:, 0].max() > 0 and snap["chemical_potential"][:, 0].max() > 0
+
+
+def test_deposits_need_the_charge_evolved(tmp_path: Path) -> None:
+    path = tmp_path / "deposits.txt"
+    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 0.0 1.0 0.0\n")
+    deposits = _core.read_deposit_file(str(path), 2, "cartesian", ["B"], 0.1, 0.3, 1.0, "sources[0]")
+    with pytest.raises(_core.EngineError, match=r"sources\[0\].*S"):
+        box(False, 0.3, 0.01, [], deposits, charges=["B"])
+
+
+# ------------------------------------------------------------------------------------------
+# through the configuration
+
+
+def dijet_config(**over: Any) -> dict[str, Any]:
+    cfg: dict[str, Any] = {
+        "dimension": 2,
+        "coordinates": "milne",
+        "initial_conditions": {"type": "gubser", "tau0": 1.0, "spacing": 0.1, "extent": 4.0, "viscous": False},
+        "sph": {"h": 0.2},
+        "time": {"tau_end": 1.4, "dt": 0.01},
+        "output": {"times": [1.2, 1.4]},
+        "sources": [{"type": "dijet", "energy": 100.0}],
+    }
+    cfg.update(over)
+    return cfg
+
+
+def test_empty_sources_are_bit_identical(run_hydro: Any) -> None:
+    cfg = dijet_config(sources=[])
+    with_key = run_hydro(cfg, "empty")
+    del cfg["sources"]
+    without = run_hydro(cfg, "absent")
+    for (t1, a), (t2, b) in zip(with_key.snapshots, without.snapshots):
+        assert t1 == t2 and set(a) == set(b)
+        for key in a:
+            assert np.array_equal(a[key], b[key]), key
+
+
+def test_dijet_run_output_and_summary(run_hydro: Any) -> None:
+    from relsph.run import format_summary
+
+    run = run_hydro(dijet_config(), "dijet")
+    c = run.conservation
+    assert c["jet_energy"].shape == (3, 2) and np.all(c["jet_energy"][-1] < 100.0)
+    # two jets: each has lost what the fluid (per unit eta, slab 0.1) received
+    np.testing.assert_allclose(c["jet_energy"].sum(axis=1) + 0.1 * c["deposited_energy"], 200.0, rtol=1e-12)
+    import h5py
+
+    with h5py.File(run.result.output, "r") as f:
+        g = f["sources"]
+        assert set(g) >= {"jet", "tau", "position", "energy", "energy_loss_rate", "active"}
+        assert g["energy"].attrs["units"] == "GeV"
+        jets = g["jet"][()]
+        pos = g["position"][()]
+        assert set(np.unique(jets)) == {0.0, 1.0}
+        # back to back along +x and -x from the centre, at the speed of light
+        tau = g["tau"][()]
+        np.testing.assert_allclose(pos[jets == 0, 0], tau[jets == 0] - 1.0, atol=1e-12)
+        np.testing.assert_allclose(pos[jets == 1, 0], -(tau[jets == 1] - 1.0), atol=1e-12)
+    text = format_summary(run.result)
+    assert "deposited by sources" in text and "E(tau) + work - E(tau0) - deposited" in text
+    # the balance is second order in dt (measured 1.4e-2 at the adaptive step, 1e-4 at dt = 0.01)
+    from relsph.run import conservation_changes
+
+    assert abs(conservation_changes(c)["energy_balance"]) < 2e-3
+
+
+def test_random_direction_is_reproducible() -> None:
+    from relsph.run import source_terms
+
+    cfg = config_from_dict(dijet_config(sources=[{"type": "dijet", "phi": "random", "seed": 7}]))
+    j1, _ = source_terms(cfg)
+    j2, _ = source_terms(config_from_dict(dijet_config(sources=[{"type": "dijet", "phi": "random", "seed": 7}])))
+    j3, _ = source_terms(config_from_dict(dijet_config(sources=[{"type": "dijet", "phi": "random", "seed": 8}])))
+    assert j1 == j2 and j1[0]["direction"] != j3[0]["direction"]
+    d0, d1 = j1[0]["direction"], j1[1]["direction"]
+    assert d0[0] == -d1[0] and d0[1] == -d1[1]
+    assert cfg.sources[0].tau_form == 1.0 and cfg.sources[0].slab_width == 0.1  # defaults resolved
+
+
+@pytest.mark.slow
+def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> None:
+    """A 500 GeV di-jet in viscous (2+1)D Gubser flow (spacing 0.05, h 0.1) runs without NaN to
+    freeze-out; the causality classes of the particles the jets crossed are counted."""
+    cfg = dijet_config(
+        initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
+        sph={"h": 0.1},
+        time={"tau_end": 3.5},
+        output={"times": [2.0, 3.5]},
+        hydro={
+            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
+            "initial": "analytic",
+            "regulator": {"max_inverse_reynolds": 1.0},
+        },
+        freezeout={"temperature": 0.15},
+        sources=[{"type": "dijet", "energy": 500.0}],
+    )
+    run = run_hydro(cfg, "dijet500")
+    assert run.result.status == "ok"
+    last = run.snapshots[-1][1]
+    assert np.all(np.isfinite(last["temperature"])) and np.all(np.isfinite(last["shear_stress"]))
+    x, y = last["position"].T
+    near = np.abs(y) < 0.5  # the band the jets crossed
+    counts = np.bincount(last["causality"][near].astype(int), minlength=3)
+    assert counts.sum() == np.count_nonzero(near) > 0
+    # measured at tau = 3.5: causal 1281, undetermined 876, acausal 0 near the jets; the
+    # regulator (sqrt(pi:pi) <= P) acts ~2e6 times, the deformation limit of the step keeps
+    # pi:sigma resolved (1142 steps)
+    assert counts[2] == 0
+    assert run.result.regulated > 0
+    hot = np.count_nonzero(last["temperature"] > 0.15)
+    assert hot < 0.01 * last["temperature"].size  # measured 279 of 40401 (the jets' hot spots)
+    first_hot = np.count_nonzero(run.snapshots[1][1]["temperature"] > 0.15)
+    assert hot < first_hot
+    c = run.conservation
+    assert np.all(c["jet_energy"][-1] < 500.0)
+
+
+def test_config_errors() -> None:
+    with pytest.raises(ConfigError, match=r"^relsph: config: sources\[0\]\.energy"):
+        config_from_dict(dijet_config(sources=[{"type": "dijet", "energy": -3.0}]))
+    with pytest.raises(ConfigError, match=r"sources need \(2\+1\)D or \(3\+1\)D"):
+        config_from_dict(
+            {"dimension": 1, "initial_conditions": {"type": "bjorken"}, "sources": [{"type": "dijet"}]}
+        )
+    with pytest.raises(ConfigError, match=r"sources\[0\]\.tau_form must be >= initial_conditions\.tau0"):
+        config_from_dict(dijet_config(sources=[{"type": "dijet", "tau_form": 0.5}]))
+    with pytest.raises(ConfigError, match=r"sources\[0\]\.path: file not found"):
+        config_from_dict(dijet_config(sources=[{"type": "file", "path": "/nonexistent/deposits.txt"}]))
+    with pytest.raises(ConfigError, match=r"sources\[0\]\.deposition"):
+        config_from_dict(dijet_config(sources=[{"type": "dijet", "deposition": "sideways"}]))
