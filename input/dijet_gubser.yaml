@@ -3,7 +3,8 @@
 # light and losing dE/dl = (s/s0) 30 GeV/fm into a viscous Gubser fluid (eta/s = 0.2), until the
 # local temperature falls below 150 MeV. Compare with the same run without the source:
 #   relsph run input/dijet_gubser.yaml --set sources=[] --output dijet_off.h5
-# and draw the maps with   python input/dijet_maps.py dijet_gubser.h5 dijet_off.h5
+# and draw e, sqrt(pi:pi)/P and tau_pi sqrt(sigma:sigma) side by side:
+#   relsph plot dijet_gubser.h5 --compare dijet_off.h5 --tau 1.5 2.0 2.5 --extent 4 --out maps
 dimension: 2
 coordinates: milne
 initial_conditions:

@@ -320,3 +320,23 @@ def test_config_errors() -> None:
         config_from_dict(dijet_config(sources=[{"type": "file", "path": "/nonexistent/deposits.txt"}]))
     with pytest.raises(ConfigError, match=r"sources\[0\]\.deposition"):
         config_from_dict(dijet_config(sources=[{"type": "dijet", "deposition": "sideways"}]))
+
+
+def test_compare_maps_show_the_jets(run_hydro: Any, tmp_path: Path) -> None:
+    """relsph plot --compare: side-by-side PNGs of source on and off; the on-run is hotter where
+    the jets went (the kernel-interpolated maps are returned)."""
+    from relsph.cli import main
+    from relsph.plot import plot_comparison
+
+    on = run_hydro(dijet_config(), "on")
+    off = run_hydro(dijet_config(sources=[]), "off")
+    written, grids = plot_comparison(on.result.output, off.result.output, [1.4], None, tmp_path / "maps",
+                                     resolution=60, extent=3.0)
+    assert [p.name for p in written] == ["compare_energy_density_tau1.4.png"]  # ideal: no pi diagnostics
+    assert all(p.stat().st_size > 1000 for p in written)
+    e_on, e_off = grids[("energy_density", 1.4)]
+    centre = slice(25, 35)
+    assert np.nanmax(e_on[:, centre]) > 2 * np.nanmax(e_off[:, centre])  # along y = 0, the jets' path
+    assert main(["plot", str(on.result.output), "--compare", str(off.result.output), "--tau", "1.4",
+                 "--resolution", "40", "--out", str(tmp_path / "cli")]) == 0
+    assert len(list((tmp_path / "cli").glob("compare_*.png"))) == 1

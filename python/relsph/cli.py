@@ -79,6 +79,12 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument(
         "--resolution", type=int, default=200, metavar="N", help="grid points per axis of a map"
     )
+    plot.add_argument(
+        "--compare", metavar="OTHER.h5",
+        help="side-by-side maps of OUTPUT.h5 and OTHER.h5 (e.g. a source on and off): e, sqrt(pi:pi)/P "
+        "and tau_pi sqrt(sigma:sigma) unless --field is given",
+    )  # fmt: skip
+    plot.add_argument("--extent", type=float, metavar="FM", help="--compare: half-width of the maps [fm]")
     return parser
 
 
@@ -94,7 +100,15 @@ def _plot(args: argparse.Namespace) -> int:
         return _fail(message, EXIT_INPUT)
     fields = [f for item in (args.fields or []) for f in item.split(",") if f]
     try:
-        written = plot_output(args.output, args.tau, fields or None, args.out, size, args.resolution)
+        if args.compare:
+            from relsph.plot import plot_comparison
+
+            written, _ = plot_comparison(
+                args.output, args.compare, args.tau, fields or None, args.out,
+                size if args.size != "800x600" else (1200, 500), args.resolution, args.extent,
+            )  # fmt: skip
+        else:
+            written = plot_output(args.output, args.tau, fields or None, args.out, size, args.resolution)
     except (OutputError, PlotError) as exc:
         return _fail(exc, EXIT_INPUT)
     for path in written:

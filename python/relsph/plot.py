@@ -406,3 +406,93 @@ def plot_freezeout_surface(
     fig.savefig(target, dpi=_DPI)
     plt.close(fig)
     return target
+
+
+#: What ``relsph plot --compare`` draws by default: the energy density, the inverse Reynolds
+#: number sqrt(pi:pi)/P and the Knudsen number tau_pi sqrt(sigma:sigma).
+COMPARE_FIELDS = ("energy_density", "inverse_reynolds_shear", "knudsen_shear")
+
+
+def plot_comparison(
+    path: str | Path,
+    other: str | Path,
+    taus: Optional[Sequence[float]] = None,
+    fields: Optional[Sequence[str]] = None,
+    out_dir: str | Path = ".",
+    size: tuple[int, int] = (1200, 500),
+    resolution: int = 200,
+    extent: Optional[float] = None,
+) -> tuple[list[Path], dict[tuple[str, float], tuple[FloatArray, FloatArray]]]:
+    """Side-by-side maps of two runs of the same geometry (e.g. a source on and off) at the
+    snapshots ``taus`` both files have: one PNG ``compare_<field>_tau<tau>.png`` per field and
+    time, this run left and ``other`` right, on a common colour scale. ``extent``: half-width of
+    the square drawn [fm] (default: the particles' range). Returns the PNG paths and, per (field,
+    tau), the two kernel-interpolated grids."""
+    import yaml
+
+    from relsph.output import read_output
+
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise PlotError("needs matplotlib (pip install matplotlib, or relsph[plot])") from None
+    runs = [read_output(path), read_output(other)]
+    dims = {(int(r["dimension"]), str(r["coordinates"])) for r in runs}
+    if len(dims) != 1:
+        raise PlotError(f"{path} and {other} have different geometries: {sorted(dims)}")
+    dimension, coordinates = dims.pop()
+    columns = _columns(dimension, coordinates)
+    if not ("x" in columns and "y" in columns):
+        raise PlotError("--compare draws x-y maps: the runs need x and y axes")
+    sph = (yaml.safe_load(runs[0]["config"]) or {}).get("sph", {}) or {}
+    h, h_eta = float(sph.get("h") or 0.0), float(sph.get("h_eta") or 1.0)
+    if not h > 0.0:
+        raise PlotError(f"{path}: the stored configuration has no sph.h")
+    chosen = _pick_snapshots(runs[0]["snapshots"], taus)
+    if not fields:  # the default set, less the viscous diagnostics of an ideal run
+        fields = [f for f in COMPARE_FIELDS if all(f in s for s in chosen)]
+    fields = list(fields)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    grids: dict[tuple[str, float], tuple[FloatArray, FloatArray]] = {}
+    for snap in chosen:
+        tau = float(snap["tau"])
+        partner = [t for t in runs[1]["snapshots"] if abs(float(t["tau"]) - tau) < 1e-6]
+        if not partner:
+            raise PlotError(f"{other} has no snapshot at tau = {tau:g}")
+        pair = [snap, partner[0]]
+        positions = [np.asarray(p["position"], dtype=np.float64).reshape(-1, dimension) for p in pair]
+        half = extent if extent is not None else float(max(np.abs(p[:, :2]).max() for p in positions))
+        axes = [np.linspace(-half, half, resolution) if c in ("x", "y") else np.array([0.0]) for c in columns]
+        for name in fields:
+            maps = []
+            for p, position in zip(pair, positions):
+                values = field_values(p, name, dimension, coordinates)
+                field, _ = interpolate(position, values, axes, h, h_eta, coordinates, p.get("volume"))
+                maps.append(field.reshape(resolution, resolution))
+            grids[(name, tau)] = (maps[0], maps[1])
+            finite = [m[np.isfinite(m)] for m in maps]
+            top = max(float(f.max()) if f.size else 1.0 for f in finite)
+            low = min(float(f.min()) if f.size else 0.0 for f in finite)
+            plt, fig = _figure(size)
+            titles = [Path(path).stem, Path(other).stem]
+            # densities span decades between a source's hot spot and the background: log scale
+            from matplotlib.colors import LogNorm, Normalize
+
+            logarithmic = name in ("energy_density", "pressure", "entropy_density") and top > 0.0
+            norm = LogNorm(vmin=max(low, 1e-3 * top), vmax=top) if logarithmic else Normalize(vmin=low, vmax=top)
+            for i, (grid, title) in enumerate(zip(maps, titles)):
+                ax = fig.add_axes([0.06 + 0.45 * i, 0.12, 0.36, 0.78])
+                image = ax.imshow(grid.T, origin="lower", aspect="equal", cmap="inferno", norm=norm,
+                                  extent=(axes[0][0], axes[0][-1], axes[1][0], axes[1][-1]))
+                ax.set_xlabel("x [fm]")
+                ax.set_ylabel("y [fm]")
+                ax.set_title(f"{title}: {_label(name)}, τ = {tau:.4g} fm/c", fontsize=9)
+            cax = fig.add_axes([0.93, 0.12, 0.015, 0.78])
+            fig.colorbar(image, cax=cax)
+            target = out_dir / f"compare_{name}_tau{tau:.4g}.png"
+            fig.savefig(target, dpi=_DPI)
+            plt.close(fig)
+            written.append(target)
+    return written, grids
