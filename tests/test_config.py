@@ -20,6 +20,7 @@ from relsph.config import (
     BulkCoefficients,
     BulkConfig,
     BufferConfig,
+    DiffusionConfig,
     DijetSource,
     FileSource,
     CcakeIC,
@@ -530,7 +531,7 @@ def test_resolved_yaml_round_trips(path: Path) -> None:
     # every key is written out, derived values as numbers
     assert set(data) == set(RunConfig.model_fields)
     assert set(data["time"]) == {"tau_end", "dt", "cfl", "dt_max", "integrator", "relaxation_factor", "deformation_factor"}
-    assert set(data["hydro"]) == {"charges", "shear", "bulk", "initial", "regulator"}
+    assert set(data["hydro"]) == {"charges", "diffusion", "shear", "bulk", "initial", "regulator"}
     # the second-order coefficients are written out as numbers
     assert all(v is not None for v in data["hydro"]["shear"]["coefficients"].values())
     assert all(v is not None for v in data["hydro"]["bulk"]["coefficients"].values())
@@ -610,6 +611,7 @@ def documented_defaults(section: str) -> dict[str, Any]:
         ("### `hydro.bulk`", BulkConfig),
         ("### `hydro.bulk.coefficients`", BulkCoefficients),
         ("### `hydro.regulator`", RegulatorConfig),
+        ("### `hydro.diffusion`", DiffusionConfig),
         ("### `type: bjorken`", BjorkenIC),
         ("### `type: gubser`", GubserIC),
         ("### `type: longitudinal`", LongitudinalIC),

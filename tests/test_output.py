@@ -72,7 +72,7 @@ def test_layout_and_units(tiny_run: tuple[Any, Any, dict[str, Any]]) -> None:
         assert taus == [1.0, 1.02, 1.04]
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
-            assert set(g) == set(SNAPSHOT_DATASETS) - set(VISCOUS_DATASETS)  # an ideal run
+            assert set(g) == set(SNAPSHOT_DATASETS) - set(VISCOUS_DATASETS) - {"diffusion_current"}  # an ideal run
             for key, ds in g.items():
                 expected = "fm, fm" if key == "position" else SNAPSHOT_DATASETS[key].units
                 assert ds.attrs["units"] == expected, key
@@ -173,10 +173,10 @@ def test_viscous_layout_units_and_summary(tmp_path: Path) -> None:
     with h5py.File(result.output, "r") as f:
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
-            missing = set(SNAPSHOT_DATASETS) - set(g)
+            missing = set(SNAPSHOT_DATASETS) - set(g) - {"diffusion_current"}
             if missing:
                 pytest.fail(f"viscous snapshot {name} lacks {sorted(missing)}")
-            assert set(g) == set(SNAPSHOT_DATASETS)
+            assert set(g) == set(SNAPSHOT_DATASETS) - {"diffusion_current"}
             for key, ds in g.items():
                 expected = "fm, fm" if key == "position" else SNAPSHOT_DATASETS[key].units
                 assert ds.attrs["units"] == expected, key

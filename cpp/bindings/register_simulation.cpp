@@ -175,7 +175,10 @@ void register_simulation(py::module_& m) {
       .def_readwrite("max_bulk_inverse_reynolds", &Settings::max_bulk_inverse_reynolds)
       .def_readwrite("freezeout", &Settings::freezeout)
       .def_readwrite("freezeout_value", &Settings::freezeout_value)
-      .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.");
+      .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.")
+      .def_readwrite("diffusion", &Settings::diffusion)
+      .def_readwrite("kappa_over_T2", &Settings::kappa_over_T2, "9 values, row-major (B, S, Q)")
+      .def_readwrite("diffusion_tau_coefficient", &Settings::diffusion_tau_coefficient);
 
   py::class_<PySimulation>(m, "Simulation", "One event of the SPH engine.")
       .def(py::init([](const Settings& s, const std::optional<relsph::ChargedEquationOfState>& eos) {

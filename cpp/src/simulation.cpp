@@ -69,6 +69,10 @@ class Simulation final : public SimulationBase {
     for (const std::string& c : settings.charges)
       for (int X = 0; X < 3; ++X)
         if (c == kChargeNames[X]) charge_on_[X] = true;
+    diffusion_ = Charged && settings.diffusion;
+    for (int X = 0; X < 3; ++X)
+      for (int Y = 0; Y < 3; ++Y) diffusion_settings_.kappa_over_T2[X][Y] = settings.kappa_over_T2[3 * X + Y];
+    diffusion_settings_.tau_coefficient = settings.diffusion_tau_coefficient;
   }
 
   void initialise(Index n, const double* position, const double* u, const double* cell_volume,
@@ -99,7 +103,7 @@ class Simulation final : public SimulationBase {
                         kChargeNames[X] + " = " + format_number(c) + " but charge " + kChargeNames[X] +
                         " is not evolved (hydro.charges)");
         }
-    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0);
+    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_);
     const StateLayout& L = particles_.layout;
     double* y = particles_.state.data();
     for (Index a = 0; a < n; ++a) {
@@ -292,6 +296,13 @@ class Simulation final : public SimulationBase {
           }
       out.push_back(std::move(mu));
       out.push_back(std::move(dens));
+      if (diffusion_) {
+        NamedField V{"diffusion_current", 3 * D, std::vector<double>(3 * D * n, 0.0), false};
+        for (Index a = 0; a < n; ++a)
+          for (int X = 0; X < 3; ++X)
+            for (int k = 0; k < D; ++k) V.data[(a * 3 + X) * D + k] = L.diffusion_current(y, X, k)[a];
+        out.push_back(std::move(V));
+      }
       NamedField rung{"eos_rung", 1, std::vector<double>(n, 0.0), false};
       NamedField status{"eos_status", 1, std::vector<double>(n, 0.0), false};
       if (ceos_)
@@ -741,6 +752,8 @@ class Simulation final : public SimulationBase {
     if constexpr (Viscous) stress_divergence_pass(y, tau);
     else pressure_gradient_pass(y);
     if (sources_) source_pass(tau, y, dydt);
+    if constexpr (Charged)
+      if (diffusion_) diffusion_pass(tau, y, dydt);
     const double t4 = omp_get_wtime();
     if constexpr (Viscous) viscous_update(tau, y, dydt);
     else ideal_update(tau, y, dydt);
@@ -806,23 +819,138 @@ class Simulation final : public SimulationBase {
 
   /// Specific rates from the sources for particle a: dS/dtau and dN_X/dtau (sources.hpp):
   /// dS = (u_mu dP^mu - sum mu_X dN_X)/(nu T), dN_X = dN_X/nu.
+  /// Diffusion adds dN_X (from the current divergence) with dS = -sum (mu_X/T) dN_X: in the
+  /// Landau frame no energy flows with the charge (T nabla(s u) = sum mu_X nabla.V_X).
   void source_specific_rates(Index a, const double* y, double& dS, double (&dN)[3]) const {
     const Index n = particles_.size();
     const StateLayout& L = particles_.layout;
     const double nu = particles_.weight[a];
-    double udP = particles_.gamma[a] * source_dP_[a];
-    for (int k = 0; k < D; ++k) udP -= L.u(y, k)[a] * source_dP_[static_cast<std::size_t>(k + 1) * n + a];
+    double udP = 0.0;
+    if (sources_) {
+      udP = particles_.gamma[a] * source_dP_[a];
+      for (int k = 0; k < D; ++k) udP -= L.u(y, k)[a] * source_dP_[static_cast<std::size_t>(k + 1) * n + a];
+    }
     double mudN = 0.0;
     for (int X = 0; X < 3; ++X) {
       dN[X] = 0.0;
       if constexpr (Charged) {
         if (charge_on_[X]) {
-          dN[X] = source_dN_[static_cast<std::size_t>(X) * n + a] / nu;
-          mudN += particles_.chemical_potential[static_cast<std::size_t>(X) * n + a] * source_dN_[static_cast<std::size_t>(X) * n + a];
+          const double mu = particles_.chemical_potential[static_cast<std::size_t>(X) * n + a];
+          if (sources_) {
+            dN[X] = source_dN_[static_cast<std::size_t>(X) * n + a] / nu;
+            mudN += mu * source_dN_[static_cast<std::size_t>(X) * n + a];
+          }
+          if (diffusion_) {
+            const double d = particles_.diffusion_rate[static_cast<std::size_t>(X) * n + a];
+            dN[X] += d;
+            mudN += mu * d * nu;
+          }
         }
       }
     }
     dS = (udP - mudN) / (nu * particles_.temperature[a]);
+  }
+
+  /// Charge diffusion (charged runs with settings.diffusion): grad(mu/T) by the difference form,
+  /// the relaxation of the currents, and dN_X/dtau = -J (div V_X)/sigma* by the pair-antisymmetric
+  /// form (so the total charges stay exact to round-off). The currents are the tetrad spatial
+  /// components; to first order in the fluid velocity (exact at rest and in Bjorken flow):
+  /// nabla^k alpha = -grad_hat_k alpha, V^0 and the time derivatives in nabla^mu are dropped.
+  void diffusion_pass(double tau, const double* y, double* dydt) {
+    const StateLayout& L = particles_.layout;
+    const Index n = particles_.size();
+    auto& P = particles_;
+    const double* pos[3];
+    for (int k = 0; k < D; ++k) pos[k] = L.position(y, k);
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
+    const double* nu = P.weight.data();
+    const double* factors = pair_factors_.data();
+    const double inv_tau = 1.0 / tau;
+    const double* mu = P.chemical_potential.data();
+    const double* T = P.temperature.data();
+    // 1. grad alpha_X (3 D fields): acc_a += nu_b (alpha_b - alpha_a) g, acc_b += nu_a (alpha_b - alpha_a) g
+    {
+      double* out[kMaxPairFields];
+      for (int m = 0; m < 3 * D; ++m) out[m] = P.alpha_gradient.data() + static_cast<std::size_t>(m) * n;
+      symmetric_pass(3 * D, out, [&](Index lo, Index hi, double* const* acc) {
+        for (Index a = lo; a < hi; ++a) {
+          double xa[D], sum[3][D] = {}, alpha_a[3];
+          for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
+          for (int X = 0; X < 3; ++X) alpha_a[X] = mu[X * n + a] / T[a];
+          for (Index p = off[a]; p < off[a + 1]; ++p) {
+            const Index b = idx[p];
+            double dx[D], grad[D];
+            for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
+            Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
+            for (int X = 0; X < 3; ++X) {
+              if (!charge_on_[X]) continue;
+              const double d = mu[X * n + b] / T[b] - alpha_a[X];
+              for (int k = 0; k < D; ++k) {
+                sum[X][k] += nu[b] * d * grad[k];
+                acc[X * D + k][b] += nu[a] * d * grad[k];
+              }
+            }
+          }
+          for (int X = 0; X < 3; ++X)
+            for (int k = 0; k < D; ++k) acc[X * D + k][a] += sum[X][k];
+        }
+      });
+    }
+    // 2. the currents' relaxation
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a) {
+      double kappa[3][3], tau_V;
+      diffusion_coefficients(diffusion_settings_, T[a], kappa, tau_V);
+      const double inv = 1.0 / P.sigma_star[a];
+      for (int k = 0; k < D; ++k) {
+        const double hat = (k == kEta) ? inv_tau : 1.0;
+        double grad[3];
+        for (int Y = 0; Y < 3; ++Y) grad[Y] = P.alpha_gradient[static_cast<std::size_t>(Y * D + k) * n + a] * inv * hat;
+        for (int X = 0; X < 3; ++X) {
+          double target = 0.0;  // kappa nabla^k alpha = -kappa grad_hat_k alpha
+          for (int Y = 0; Y < 3; ++Y) target -= kappa[X][Y] * grad[Y];
+          const double V = L.diffusion_current(y, X, k)[a];
+          L.diffusion_current(dydt, X, k)[a] = charge_on_[X] ? (target - V) / (tau_V * P.gamma[a]) : 0.0;
+        }
+      }
+    }
+    // 3. (div V_X)_a / sigma*_a = sum_b nu_b sum_k (V_a/sigma*_a^2 + V_b/sigma*_b^2)^k grad_hat_k W_ab
+    {
+      double* out[kMaxPairFields];
+      for (int X = 0; X < 3; ++X) out[X] = P.current_divergence.data() + static_cast<std::size_t>(X) * n;
+      const double* sig = P.sigma_star.data();
+      symmetric_pass(3, out, [&](Index lo, Index hi, double* const* acc) {
+        for (Index a = lo; a < hi; ++a) {
+          double xa[D], sum[3] = {0, 0, 0}, qa[3][D];
+          for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
+          const double ia = 1.0 / (sig[a] * sig[a]);
+          for (int X = 0; X < 3; ++X)
+            for (int k = 0; k < D; ++k) qa[X][k] = L.diffusion_current(y, X, k)[a] * ia;
+          for (Index p = off[a]; p < off[a + 1]; ++p) {
+            const Index b = idx[p];
+            double dx[D], grad[D];
+            for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
+            Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
+            if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
+            const double ib = 1.0 / (sig[b] * sig[b]);
+            for (int X = 0; X < 3; ++X) {
+              if (!charge_on_[X]) continue;
+              double f = 0.0;
+              for (int k = 0; k < D; ++k) f += (qa[X][k] + L.diffusion_current(y, X, k)[b] * ib) * grad[k];
+              sum[X] += nu[b] * f;
+              acc[X][b] -= nu[a] * f;
+            }
+          }
+          for (int X = 0; X < 3; ++X) acc[X][a] += sum[X];
+        }
+      });
+    }
+    const double J = Geo::jacobian(tau);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a)
+      for (int X = 0; X < 3; ++X)
+        P.diffusion_rate[static_cast<std::size_t>(X) * n + a] = -J * P.current_divergence[static_cast<std::size_t>(X) * n + a];
   }
 
   /// Ideal per-particle update: eom.hpp's closed-form solution of M du/dtau = r.
@@ -841,7 +969,7 @@ class Simulation final : public SimulationBase {
     }
     double* dS = L.specific_entropy(dydt);
     const auto& P = particles_;
-    const bool src = sources_.has_value();
+    const bool src = sources_.has_value() || diffusion_;
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
@@ -868,7 +996,7 @@ class Simulation final : public SimulationBase {
         // F_k = -J grad_hat_k P / sigma*; along eta grad_hat = (1/tau) d_eta.
         const double G = P.pressure_gradient[k * n + a];
         double force = k == kEta ? -G : -J * G;
-        if (src) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
+        if (sources_) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
         r[k] = force / w - cs2 * u[k] * expansion;
         if (src) r[k] -= u[k] * src_X / w;
         if (k == kEta) r[k] -= u[k] * inv_tau;
@@ -1046,7 +1174,7 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
-    const bool src = sources_.has_value();
+    const bool src = sources_.has_value() || diffusion_;
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
@@ -1060,7 +1188,7 @@ class Simulation final : public SimulationBase {
         const int t = axes_[k];
         force[t - 1] = -J * P.pressure_gradient[k * n + a];
         if (Coords::is_milne && t == 3) force[2] -= Q[2] / tau;  // -T^{03}/sigma* (geometry)
-        if (src) force[t - 1] += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
+        if (sources_) force[t - 1] += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
       }
       double acc[3];
       viscous::ParticleRates r;
@@ -1420,10 +1548,17 @@ class Simulation final : public SimulationBase {
         strain = std::max(strain, std::max(std::abs(P.expansion_rate[a]), std::sqrt(std::max(0.0, P.shear_rate_squared[a]))));
       }
     }
+    if constexpr (Charged)
+      if (diffusion_)
+        for (Index a = 0; a < n; ++a) {
+          double kappa[3][3], tau_V;
+          diffusion_coefficients(diffusion_settings_, P.temperature[a], kappa, tau_V);
+          relax = std::min(relax, tau_V);
+        }
     double length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau_ * settings_.h_eta : settings_.h);
     double dt = smax > 0.0 ? settings_.cfl * length / smax : settings_.dt_max;
-    if (Viscous && std::isfinite(relax)) dt = std::min(dt, settings_.relaxation_factor * relax);
+    if ((Viscous || diffusion_) && std::isfinite(relax)) dt = std::min(dt, settings_.relaxation_factor * relax);
     // Viscous runs: no particle deforms by more than deformation_factor in one step (the
     // entropy production pi:sigma/T and the stresses' growth are then resolved where a
     // source or a shock drives extreme gradients).
@@ -1466,7 +1601,7 @@ class Simulation final : public SimulationBase {
     const char* what = block < D ? "position"
                        : block < 2 * D ? "velocity"
                        : block == 2 * D ? "specific entropy"
-                       : block < 2 * D + 1 + nc ? "specific charge"
+                       : block < 2 * D + 1 + nc ? "specific charge or diffusion current"
                        : block == 2 * D + 1 + nc ? "bulk pressure"
                                                  : "shear stress";
     throw Error(std::string("non-finite ") + what + " of particle " + std::to_string(a) + " at tau = " +
@@ -1481,6 +1616,8 @@ class Simulation final : public SimulationBase {
   std::vector<double> source_dP_, source_dN_;   ///< per-particle source rates of the last evaluation
   double step_start_ = 0.0;                     ///< tau at the start of the current step
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
+  bool diffusion_ = false;                      ///< charge diffusion currents evolved
+  DiffusionSettings diffusion_settings_;
   TransportSettings transport_;
   Kernel kernel_;
   std::vector<double> pair_factors_;  ///< kernel-gradient factors per half-list pair, from the density pass
@@ -1601,6 +1738,14 @@ std::unique_ptr<SimulationBase> build(const Settings& s, const EquationOfState& 
   check_charges(s);
   if (s.charged() && !ceos)
     throw Error("hydro.charges needs an EoS with charges; eos.type " + s.eos_type + " has none");
+  if (s.diffusion) {
+    if (!s.charged()) throw Error("hydro.diffusion needs conserved charges (hydro.charges)");
+    if (s.kappa_over_T2.size() != 9)
+      throw Error("hydro.diffusion.kappa_over_T2 must have 9 values (3 x 3), got " + std::to_string(s.kappa_over_T2.size()));
+    for (double k : s.kappa_over_T2)
+      if (!std::isfinite(k)) throw Error("hydro.diffusion.kappa_over_T2 must be finite");
+    check_positive("hydro.diffusion.tau_coefficient", s.diffusion_tau_coefficient);
+  }
   const TransportSettings transport = make_transport(s);
   // The explicit instantiation matrix: (dimension) x (coordinates) x (ideal, viscous) x (charges off, on).
   if (s.charged()) {

@@ -615,11 +615,55 @@ class RegulatorConfig(_Section):
     )
 
 
+class DiffusionConfig(_Section):
+    """Charge diffusion: tau_V D V_X + V_X = sum_Y kappa_XY nabla^mu(mu_Y/T), kappa = (kappa/T^2) T^2,
+    tau_V = tau_coefficient / T (to first order in the fluid velocity; docs/config.md)."""
+
+    model: Literal["off", "constant"] = "off"
+    kappa_over_T2: Union[float, list[list[float]]] = Field(
+        0.0, description="kappa/T^2: one number (the same for every charge, no cross terms) or a 3 x 3 matrix (B, S, Q)"
+    )
+    tau_coefficient: float = Field(1.0, gt=0, description="tau_V = tau_coefficient / T")
+
+    @field_validator("kappa_over_T2")
+    @classmethod
+    def _matrix(cls, v: Any) -> Any:
+        if isinstance(v, list):
+            if len(v) != 3 or any(not isinstance(r, list) or len(r) != 3 for r in v):
+                raise ValueError("must be a number or a 3 x 3 matrix (rows B, S, Q)")
+            m = [[float(x) for x in r] for r in v]
+            for i in range(3):
+                for j in range(3):
+                    if not math.isfinite(m[i][j]) or m[i][j] != m[j][i]:
+                        raise ValueError("must be a finite symmetric matrix (Onsager)")
+            # positive semi-definite: the entropy production V.nabla(mu/T) must not be negative
+            import numpy as np
+
+            if float(np.linalg.eigvalsh(np.asarray(m)).min()) < -1e-12:
+                raise ValueError("must be positive semi-definite (non-negative entropy production)")
+            return m
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"must be >= 0, got {_num(v)}")
+        return float(v)
+
+    @property
+    def on(self) -> bool:
+        return self.model != "off"
+
+    def matrix(self) -> list[float]:
+        """kappa/T^2 as 9 numbers, row-major."""
+        k = self.kappa_over_T2
+        if isinstance(k, list):
+            return [float(x) for row in k for x in row]
+        return [float(k) if i == j else 0.0 for i in range(3) for j in range(3)]
+
+
 class HydroConfig(_Section):
     charges: list[Literal["B", "S", "Q"]] = Field(
         default_factory=list,
         description="conserved charges evolved (any of B, S, Q); [] = none, no charge work at all",
     )
+    diffusion: DiffusionConfig = Field(default_factory=DiffusionConfig)
     shear: ShearConfig = Field(default_factory=ShearConfig)
     bulk: BulkConfig = Field(default_factory=BulkConfig)
     initial: Literal["auto", "zero", "navier_stokes", "analytic"] = "auto"
@@ -794,6 +838,8 @@ class RunConfig(_Section):
     def _charge_checks(self) -> None:
         """Charges need an EoS that has them; initial chemical potentials need their charge."""
         charges = self.hydro.charges
+        if self.hydro.diffusion.on and not charges:
+            raise _Problem("hydro.diffusion needs conserved charges: list them in hydro.charges")
         if charges and self.eos.type == "constant_cs2":
             raise _Problem(
                 "hydro.charges needs an EoS with charges; eos.type constant_cs2 has none "

@@ -105,6 +105,12 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
         "1/fm^3",
         "rest-frame charge densities n_B, n_S, n_Q (zero for charges not evolved)",
     ),
+    "diffusion_current": Entry(
+        "N×3D",
+        "1/fm^3",
+        "runs with charge diffusion: V_B, V_S, V_Q, D tetrad spatial components each (V^x, V^y, tau V^eta), "
+        "charge after charge",
+    ),
     "eos_rung": Entry(
         "N",
         "1",

@@ -198,6 +198,10 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
     _set(s, "phi3_ratio", float(bc.phi3))
 
     _set(s, "charges", list(cfg.hydro.charges))
+    diffusion = cfg.hydro.diffusion
+    _set(s, "diffusion", bool(diffusion.on))
+    _set(s, "kappa_over_T2", diffusion.matrix())
+    _set(s, "diffusion_tau_coefficient", float(diffusion.tau_coefficient))
 
     reg = cfg.hydro.regulator
     _set(s, "max_inverse_reynolds", float(reg.max_inverse_reynolds or 0.0))

@@ -35,10 +35,12 @@ struct StateLayout {
   bool viscous = false;
   bool charged = false;
   int source_globals = 0;  ///< global slots of the source terms (sources.hpp), after kNumGlobals
+  bool diffusion = false;  ///< charged runs: the diffusion currents V_X (D tetrad components each)
   static constexpr int kShearComponents = 5;
   static constexpr int kCharges = 3;
 
-  int charge_fields() const { return charged ? kCharges : 0; }
+  /// Specific charges and (diffusion) the currents: [N_B, N_S, N_Q, V_B^1..D, V_S^1..D, V_Q^1..D]
+  int charge_fields() const { return charged ? kCharges * (diffusion ? 1 + D : 1) : 0; }
   int fields() const { return 2 * D + 1 + charge_fields() + (viscous ? 1 + kShearComponents : 0); }
   std::size_t size() const { return static_cast<std::size_t>(fields() * n + kNumGlobals + source_globals); }
   double* position(double* y, int k) const { return y + k * n; }
@@ -49,6 +51,11 @@ struct StateLayout {
   const double* specific_entropy(const double* y) const { return y + 2 * D * n; }
   double* specific_charge(double* y, int X) const { return y + (2 * D + 1 + X) * n; }
   const double* specific_charge(const double* y, int X) const { return y + (2 * D + 1 + X) * n; }
+  /// Diffusion current V_X, tetrad spatial component k (particle axis order) [1/fm^3].
+  double* diffusion_current(double* y, int X, int k) const { return y + (2 * D + 1 + kCharges + X * D + k) * n; }
+  const double* diffusion_current(const double* y, int X, int k) const {
+    return y + (2 * D + 1 + kCharges + X * D + k) * n;
+  }
   double* bulk(double* y) const { return y + (2 * D + 1 + charge_fields()) * n; }
   const double* bulk(const double* y) const { return y + (2 * D + 1 + charge_fields()) * n; }
   double* shear(double* y, int q) const { return y + (2 * D + 2 + charge_fields() + q) * n; }
@@ -86,6 +93,10 @@ struct ParticleSet {
   std::vector<double> pressure_derivative_n;  ///< (dP/dn_X) at fixed e [1/fm] (3 n)
   std::vector<std::uint8_t> eos_rung;         ///< ladder rung per particle (0 = main EoS)
   std::vector<std::uint8_t> eos_status;       ///< InversionStatus of the last evaluation
+  // Derived, runs with charge diffusion only.
+  std::vector<double> alpha_gradient;   ///< 3 D n: grad_hat_k (mu_X/T), [(X D + k) n + a] [1/fm]
+  std::vector<double> current_divergence;  ///< 3 n: (div V_X)_a / sigma*_a, pair sums [1/fm^4 per weight]
+  std::vector<double> diffusion_rate;   ///< 3 n: dN_X/dtau from diffusion [1/fm]
 
   // Derived, viscous runs only.
   std::vector<double> velocity_gradient;  ///< D*D n: grad_hat_j u^i (difference form), [(i D + j) n + a]
@@ -98,8 +109,9 @@ struct ParticleSet {
 
   Index size() const { return layout.n; }
 
-  void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false, int source_globals = 0) {
-    layout = StateLayout{D, n, viscous, charged, source_globals};
+  void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false, int source_globals = 0,
+              bool diffusion = false) {
+    layout = StateLayout{D, n, viscous, charged, source_globals, diffusion};
     state.assign(layout.size(), 0.0);
     for (auto* f : {&weight, &sigma_star, &dsigma_star, &gamma, &energy_density, &pressure,
                     &entropy_density, &temperature, &sound_speed_squared, &enthalpy_per_sigma,
@@ -120,6 +132,10 @@ struct ParticleSet {
     pressure_derivative_n.assign(static_cast<std::size_t>(3) * nc, 0.0);
     eos_rung.assign(nc, 0);
     eos_status.assign(nc, 0);
+    const Index nd = diffusion ? n : 0;
+    alpha_gradient.assign(static_cast<std::size_t>(3 * D) * nd, 0.0);
+    current_divergence.assign(static_cast<std::size_t>(3) * nd, 0.0);
+    diffusion_rate.assign(static_cast<std::size_t>(3) * nd, 0.0);
   }
 };
 

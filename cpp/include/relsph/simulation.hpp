@@ -63,6 +63,10 @@ struct Settings {
   /// Conserved charges evolved, by name ("B", "S", "Q"; any subset). Empty: no charge work at
   /// all. Charges not listed are zero everywhere.
   std::vector<std::string> charges;
+  /// Charge diffusion (charged runs): V_X relaxes to kappa grad(mu/T) (transport.hpp).
+  bool diffusion = false;
+  std::vector<double> kappa_over_T2 = std::vector<double>(9, 0.0);  ///< 3 x 3, row-major, order B, S, Q
+  double diffusion_tau_coefficient = 1.0;                           ///< tau_V = C_V / T
 
   std::string freezeout = "off";      ///< off | temperature | energy_density
   double freezeout_value = 0.15;      ///< [GeV] or [GeV/fm^3]

@@ -1,0 +1,150 @@
+"""Charge diffusion (issue 4; physics reference §3, §5.4; docs/config.md hydro.diffusion).
+
+- a small baryon Gaussian in a static medium spreads as the telegraph equation says:
+  tau_V d^2n/dt^2 + dn/dt = D d^2n/dx^2 with D = kappa/(chi T), chi = dn/dmu = 4 c T^2 (conformal
+  EoS with charges, T0 = mu_B0), so its variance grows by 2 D (t - tau_V (1 - exp(-t/tau_V)));
+- total B conserved to round-off (pair-antisymmetric divergence), entropy produced;
+- Milne (1+1)D: the same bookkeeping along eta_s; through the configuration; bad input.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from relsph import _core
+from relsph.config import ConfigError, config_from_dict
+from relsph.eos import make_eos
+
+HBARC = 0.1973269804
+C_EOS = 4.6332309550
+
+
+def gaussian_run(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, t_end: float = 2.0,
+                 milne: bool = False) -> tuple[Any, dict, dict, float, float]:
+    s = _core.Settings()
+    s.dimension = 1
+    s.coordinates = "milne" if milne else "cartesian"
+    s.h = s.h_eta = 2 * dx
+    s.tau0 = 1.0 if milne else 0.0
+    s.dt = dt
+    s.charges = ["B"]
+    s.diffusion = True
+    s.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
+    s.diffusion_tau_coefficient = C_tau
+    sim = _core.Simulation(s, make_eos("conformal"))
+    x = np.arange(-4, 4 + 1e-9, dx)
+    n = x.size
+    T, w = 0.3, 0.5
+    mu = np.zeros((n, 3))
+    mu[:, 0] = 0.01 * T * np.exp(-(x**2) / (2 * w**2))
+    sim.initialise(x[:, None], np.zeros((n, 1)), np.full(n, dx), "temperature", np.full(n, T),
+                   charge_field="chemical_potential", charges=mu)
+
+    def second_moment() -> float:
+        snap = sim.snapshot()
+        xx = snap["position"][:, 0]
+        m = np.abs(xx) < 3.0
+        q = (snap["volume"] * snap["charge_density"][:, 0])[m]
+        return float(np.sum(q * xx[m] ** 2) / np.sum(q))
+
+    c0 = sim.conservation()
+    m0 = second_moment()
+    sim.advance(s.tau0 + t_end)
+    c1 = sim.conservation()
+    m1 = second_moment()
+    return sim, c0, c1, m0, m1
+
+
+@pytest.mark.parametrize("C_tau", [0.1, 0.5])
+def test_gaussian_spreads_as_the_telegraph_equation(C_tau: float) -> None:
+    kappa, t = 1.0, 2.0
+    sim, c0, c1, m0, m1 = gaussian_run(kappa, C_tau)
+    T = 0.3 / HBARC
+    D = kappa / (4 * C_EOS * T)  # kappa T^2 / (chi T), chi = 4 c T^2 at mu = 0 [fm]
+    tau_V = C_tau / T
+    growth = 2 * D * (t - tau_V * (1 - math.exp(-t / tau_V)))
+    assert (m1 - m0) / growth - 1 == pytest.approx(0.0, abs=3e-3)  # measured 2.1e-4 / 3.1e-4
+    assert c1["charges"][0] == pytest.approx(c0["charges"][0], rel=1e-13)  # measured 4e-16
+    assert c1["entropy"] > c0["entropy"]  # diffusion produces entropy
+    snap = sim.snapshot()
+    V = snap["diffusion_current"]
+    assert V.shape == (snap["position"].shape[0], 3)
+    x = snap["position"][:, 0]
+    # Fick: the current flows down the gradient, outwards on both sides of the bump
+    assert np.all(V[(x > 0.3) & (x < 1.5), 0] > 0) and np.all(V[(x < -0.3) & (x > -1.5), 0] < 0)
+    assert np.all(V[:, 1:] == 0.0)  # S and Q are not evolved
+
+
+def test_no_diffusion_without_kappa() -> None:
+    _, c0, c1, m0, m1 = gaussian_run(0.0, 0.5, t_end=0.5)
+    assert abs(m1 - m0) < 1e-4 * m0  # measured 1.8e-5: the fluid itself (its free ends) only
+    assert c1["charges"][0] == c0["charges"][0]
+
+
+def test_milne_eta_diffusion_conserves_baryon_number() -> None:
+    sim, c0, c1, m0, m1 = gaussian_run(1.0, 0.5, milne=True, t_end=1.0)
+    assert c1["charges"][0] == pytest.approx(c0["charges"][0], rel=1e-13)
+    assert m1 > m0 * 1.01  # spreads in eta_s (and the Bjorken expansion keeps eta_s fixed)
+
+
+def diffusion_config(**diffusion: Any) -> dict[str, Any]:
+    return {
+        "dimension": 2,
+        "coordinates": "milne",
+        "initial_conditions": {"type": "gubser", "tau0": 1.0, "spacing": 0.1, "extent": 3.0, "viscous": True,
+                               "mu_over_T": [0.5, 0.0, 0.0]},
+        "sph": {"h": 0.2},
+        "time": {"tau_end": 1.3},
+        "output": {"times": [1.3]},
+        "hydro": {
+            "charges": ["B"],
+            "diffusion": {"model": "constant", **diffusion},
+            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
+        },
+    }
+
+
+def test_gubser_with_diffusion_through_the_config(run_hydro: Any) -> None:
+    run = run_hydro(diffusion_config(kappa_over_T2=0.5, tau_coefficient=0.5), "diffusive")
+    plain_cfg = diffusion_config()
+    del plain_cfg["hydro"]["diffusion"]
+    plain = run_hydro(plain_cfg, "plain")
+    q = run.conservation["charges"][:, 0]
+    np.testing.assert_allclose(q, q[0], rtol=1e-12)  # the issue asks 1e-8 with diffusion
+    a, b = run.at(1.3), plain.at(1.3)
+    # viscous Gubser flow with charges has mu/T varying in rho (ideal flow would not): the
+    # currents move baryons; the same run without diffusion keeps N_B per particle
+    change = np.max(np.abs(a["charge_density"][:, 0] / b["charge_density"][:, 0] - 1))
+    assert change > 1e-4, change
+    assert "diffusion_current" in a and "diffusion_current" not in b
+    text = yaml_text(run)
+    assert "kappa_over_T2: 0.5" in text
+
+
+def yaml_text(run: Any) -> str:
+    import h5py
+
+    with h5py.File(run.result.output, "r") as f:
+        return str(f.attrs["config"])
+
+
+def test_config_errors() -> None:
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion needs conserved charges"):
+        cfg = diffusion_config(kappa_over_T2=0.5)
+        cfg["hydro"]["charges"] = []
+        cfg["initial_conditions"]["mu_over_T"] = [0.0, 0.0, 0.0]
+        config_from_dict(cfg)
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kappa_over_T2.*positive semi-definite"):
+        config_from_dict(diffusion_config(kappa_over_T2=[[1, 2, 0], [2, 1, 0], [0, 0, 1]]))
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kappa_over_T2.*symmetric"):
+        config_from_dict(diffusion_config(kappa_over_T2=[[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]))
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kappa_over_T2: must be >= 0"):
+        config_from_dict(diffusion_config(kappa_over_T2=-1.0))
+    s = _core.Settings()
+    s.diffusion = True
+    with pytest.raises(_core.EngineError, match=r"hydro\.diffusion needs conserved charges"):
+        _core.Simulation(s)
