@@ -175,6 +175,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("max_bulk_inverse_reynolds", &Settings::max_bulk_inverse_reynolds)
       .def_readwrite("freezeout", &Settings::freezeout)
       .def_readwrite("freezeout_value", &Settings::freezeout_value)
+      .def_readwrite("skip_dead", &Settings::skip_dead)
       .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.")
       .def_readwrite("diffusion", &Settings::diffusion)
       .def_readwrite("kappa_over_T2", &Settings::kappa_over_T2, "9 values, row-major (B, S, Q)")
@@ -276,6 +277,8 @@ void register_simulation(py::module_& m) {
       .def_property_readonly("regulated", [](const PySimulation& s) { return s.impl->regulated(); },
                              "Regulator actions so far (particles whose pi or Pi was scaled back).")
       .def_property_readonly("threads", [](const PySimulation& s) { return s.impl->threads(); })
+      .def_property_readonly("dead", [](const PySimulation& s) { return s.impl->dead(); },
+                             "Particles not evolved in the last step (frozen out, no live particle within reach).")
       .def_property_readonly("dimension", [](const PySimulation& s) { return s.impl->dimension(); })
       .def_property_readonly("coordinates", [](const PySimulation& s) { return s.impl->coordinates(); })
       .def("snapshot", [](PySimulation& self) { return fields_to_dict(self.impl->snapshot()); },

@@ -17,6 +17,7 @@ template <class Eos>
 Index block_pass(const Eos& eos, const ThermoBlock& b, Index lo, Index hi) {
   Index first_bad = -1;
   for (Index a = lo; a < hi; ++a) {
+    if (b.skip && b.skip[a]) continue;
     const double n[3] = {b.n[0] ? b.n[0][a] : 0.0, b.n[1] ? b.n[1][a] : 0.0, b.n[2] ? b.n[2][a] : 0.0};
     double guess[4];
     const double* g = nullptr;

@@ -70,6 +70,7 @@ class Simulation final : public SimulationBase {
       for (int X = 0; X < 3; ++X)
         if (c == kChargeNames[X]) charge_on_[X] = true;
     diffusion_ = Charged && settings.diffusion;
+    skip_dead_ = settings.skip_dead && criterion_.enabled();
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_settings_.kappa_over_T2[X][Y] = settings.kappa_over_T2[3 * X + Y];
     diffusion_settings_.tau_coefficient = settings.diffusion_tau_coefficient;
@@ -207,6 +208,7 @@ class Simulation final : public SimulationBase {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
         if (criterion_.enabled()) detect_crossings(particles_.state.data());
+        if (skip_dead_) mark_dead();
         if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
         double dt = settings_.dt > 0.0 ? settings_.dt : cfl_step();
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
@@ -247,6 +249,7 @@ class Simulation final : public SimulationBase {
   int dimension() const override { return D; }
   int threads() const override { return omp_get_max_threads(); }
   long regulated() const override { return regulated_; }
+  long dead() const override { return static_cast<long>(dead_count_); }
   std::string coordinates() const override { return Coords::name; }
   const Settings& settings() const override { return settings_; }
 
@@ -475,6 +478,13 @@ class Simulation final : public SimulationBase {
   /// acceleration.
   void refresh(const double* y) {
     if (refreshed_steps_ == steps_ && refreshed_tau_ == tau_) return;
+    // Snapshots and totals see every particle's current thermodynamics, dead ones included.
+    struct Resume {
+      bool& flag;
+      bool saved;
+      ~Resume() { flag = saved; }
+    } resume{skip_dead_, skip_dead_};
+    skip_dead_ = false;
     if constexpr (Viscous) {
       scratch_rates_.resize(particles_.state.size());
       evaluate(tau_, y, scratch_rates_.data());
@@ -647,6 +657,7 @@ class Simulation final : public SimulationBase {
         [&](const auto& eos) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
           for (Index a = 0; a < n; ++a) {
+            if (is_dead(a)) continue;  // keeps its last thermodynamics
             const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
             const Thermo th = eos.from_entropy_density(S[a] * sigma);
             P.energy_density[a] = th.energy_density;
@@ -663,6 +674,7 @@ class Simulation final : public SimulationBase {
       double* Z = P.momentum_flux.data();
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
+        if (is_dead(a)) continue;
         const TransportCoefficients tc = coefficients(a);
         P.tau_pi[a] = tc.tau_pi;
         P.tau_Pi[a] = tc.tau_Pi;
@@ -706,6 +718,7 @@ class Simulation final : public SimulationBase {
     }
     b.rung = P.eos_rung.data();
     b.status = P.eos_status.data();
+    b.skip = (skip_dead_ && !dead_.empty()) ? dead_.data() : nullptr;
     Index bad = n;
 #pragma omp parallel reduction(min : bad) if (n > kParallelMin)
     {
@@ -762,6 +775,45 @@ class Simulation final : public SimulationBase {
     timings_[2] += t3 - t2;
     timings_[3] += t4 - t3;
     timings_[4] += omp_get_wtime() - t4;
+  }
+
+  // ---------------------------------------------------------------- dead particles
+
+  /// A particle is dead when it has frozen out and no live (unfrozen) particle is in its
+  /// neighbour list (support + skin): it can no longer influence live fluid, so it stops being
+  /// evolved (its rates are zero, its EoS and viscous algebra are skipped) until a live particle
+  /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
+  void mark_dead() {
+    const Index n = particles_.size();
+    dead_.assign(n, 0);
+    if (frozen_.size() != static_cast<std::size_t>(n)) return;
+    std::vector<std::uint8_t>& near = dead_scratch_;
+    near.assign(n, 0);
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
+    for (Index a = 0; a < n; ++a)
+      for (Index p = off[a]; p < off[a + 1]; ++p) {
+        const Index b = idx[p];
+        if (!frozen_[b]) near[a] = 1;
+        if (!frozen_[a]) near[b] = 1;
+      }
+    Index count = 0;
+    for (Index a = 0; a < n; ++a) {
+      dead_[a] = frozen_[a] && !near[a];
+      count += dead_[a];
+    }
+    dead_count_ = count;
+  }
+  bool is_dead(Index a) const { return skip_dead_ && !dead_.empty() && dead_[a]; }
+
+  /// Every per-particle rate of particle a set to zero (a dead particle stays as it is).
+  void zero_rates(Index a, double* dydt) {
+    const StateLayout& L = particles_.layout;
+    const Index n = L.n;
+    for (int f = 0; f < L.fields(); ++f) dydt[static_cast<std::size_t>(f) * n + a] = 0.0;
+    if constexpr (Viscous) {
+      for (int k = 0; k < D; ++k) particles_.acceleration[k * n + a] = 0.0;
+    }
   }
 
   // ---------------------------------------------------------------- sources
@@ -973,6 +1025,10 @@ class Simulation final : public SimulationBase {
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
+      if (is_dead(a)) {
+        zero_rates(a, dydt);
+        continue;
+      }
       const double g = P.gamma[a], cs2 = P.sound_speed_squared[a], w = P.enthalpy_per_sigma[a];
       const double expansion = P.dsigma_star[a] / P.sigma_star[a] - inv_tau;
       // Sources (sources.hpp): momentum dP^k/nu, and the change of w/sigma they cause through
@@ -1178,6 +1234,10 @@ class Simulation final : public SimulationBase {
     double work_rate = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
+      if (is_dead(a)) {
+        zero_rates(a, dydt);
+        continue;
+      }
       viscous::ParticleState p = particle_state(a, y, tau);
       double src_dN[3] = {0.0, 0.0, 0.0};
       if (src) source_specific_rates(a, y, p.source_dS, src_dN);
@@ -1617,6 +1677,9 @@ class Simulation final : public SimulationBase {
   double step_start_ = 0.0;                     ///< tau at the start of the current step
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
+  bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
+  std::vector<std::uint8_t> dead_, dead_scratch_;
+  Index dead_count_ = 0;
   DiffusionSettings diffusion_settings_;
   TransportSettings transport_;
   Kernel kernel_;

@@ -387,6 +387,11 @@ Source = Annotated[Union[DijetSource, FileSource], Field(discriminator="type")]
 class FreezeoutConfig(_Section):
     temperature: Optional[float] = Field(None, gt=0, description="GeV: freeze out at constant T")
     energy_density: Optional[float] = Field(None, gt=0, description="GeV/fm^3: freeze out at constant e")
+    skip_dead: bool = Field(
+        False,
+        description="stop evolving particles that have frozen out and have no unfrozen particle within "
+        "reach (they keep their last state; saves the EoS and viscous work at late times)",
+    )
 
     @model_validator(mode="after")
     def _one_criterion(self) -> "FreezeoutConfig":

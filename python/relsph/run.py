@@ -161,6 +161,7 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
     if cfg.freezeout.criterion != "off":
         _set(s, "freezeout", cfg.freezeout.criterion)
         _set(s, "freezeout_value", cfg.freezeout.value)
+        _set(s, "skip_dead", bool(cfg.freezeout.skip_dead))
 
     shear = cfg.hydro.shear
     _set(s, "shear", bool(shear.on))

@@ -29,6 +29,7 @@ struct ThermoBlock {
   double* dp_dn[3] = {nullptr, nullptr, nullptr};
   std::uint8_t* rung = nullptr;    ///< ladder rung that served the particle (0 for a single EoS)
   std::uint8_t* status = nullptr;  ///< InversionStatus
+  const std::uint8_t* skip = nullptr;  ///< particles to leave as they are (nonzero), or nullptr
 };
 
 /// Whether an inversion result may be used by the fluid: converged in the domain, or (single

@@ -70,6 +70,8 @@ struct Settings {
 
   std::string freezeout = "off";      ///< off | temperature | energy_density
   double freezeout_value = 0.15;      ///< [GeV] or [GeV/fm^3]
+  /// Stop evolving particles that have frozen out and have no live particle within reach.
+  bool skip_dead = false;
 
   bool viscous() const { return shear || bulk; }
   bool charged() const { return !charges.empty(); }
@@ -136,6 +138,8 @@ class SimulationBase {
   virtual std::vector<NamedField> freezeout_surface() const = 0;
   /// Regulator actions so far (particles whose pi or Pi was scaled back).
   virtual long regulated() const = 0;
+  /// Particles not evolved in the last step (freeze-out with skip_dead).
+  virtual long dead() const = 0;
   /// Steps until tau == tau_target exactly, or max_steps steps; returns the steps taken.
   virtual long advance(double tau_target, long max_steps) = 0;
 
