@@ -340,3 +340,34 @@ def test_compare_maps_show_the_jets(run_hydro: Any, tmp_path: Path) -> None:
     assert main(["plot", str(on.result.output), "--compare", str(off.result.output), "--tau", "1.4",
                  "--resolution", "40", "--out", str(tmp_path / "cli")]) == 0
     assert len(list((tmp_path / "cli").glob("compare_*.png"))) == 1
+
+
+@pytest.mark.parametrize("milne", [False, True])
+def test_3d_bookkeeping(milne: bool) -> None:
+    """(3+1)D (Cartesian and Milne): jet energy + deposited = initial to round-off (no slab in
+    3D), and the fluid's extra energy equals the deposit to 1e-3."""
+    def make(with_jet: bool) -> Any:
+        s = _core.Settings()
+        s.dimension = 3
+        s.coordinates = "milne" if milne else "cartesian"
+        s.h = 0.3
+        s.h_eta = 0.3
+        s.tau0 = 0.6 if milne else 0.0
+        s.dt = 0.01
+        sim = _core.Simulation(s)
+        if with_jet:
+            sim.set_sources([jet(tau_form=s.tau0, origin=[-0.3, 0.0, 0.0], h_jet=0.4)], [])
+        x = np.arange(-1.5, 1.5 + 1e-9, 0.15)
+        z = np.arange(-1.5, 1.5 + 1e-9, 0.15)
+        X, Y, Z = np.meshgrid(x, x, z, indexing="ij")
+        pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+        n = len(pos)
+        sim.initialise(pos, np.zeros((n, 3)), np.full(n, 0.15**3), "temperature", np.full(n, 0.4))
+        return sim
+
+    on, off = make(True), make(False)
+    t_end = (0.6 if milne else 0.0) + 0.3
+    gain, _, b1 = energy_gain(on, off, t_end)
+    assert b1["jet_energy"][0] + b1["deposited_energy"] == pytest.approx(100.0, rel=1e-12)
+    assert b1["deposited_energy"] > 1.0
+    assert abs(gain / b1["deposited_energy"] - 1) < 1e-3

@@ -538,6 +538,8 @@ class Simulation final : public SimulationBase {
     // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W;
     // both are finished per particle below.
     const bool correct = Viscous && settings_.gradient_correction;
+    if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
+      particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
     double* out[kMaxPairFields];
     out[0] = sig;
@@ -797,6 +799,13 @@ class Simulation final : public SimulationBase {
         if (!frozen_[b]) near[a] = 1;
         if (!frozen_[a]) near[b] = 1;
       }
+    // a particle a source deposits into is alive (what it receives must go into its state)
+    if (sources_ && source_dP_.size() >= static_cast<std::size_t>(n))
+      for (Index a = 0; a < n; ++a)
+        if (source_dP_[a] != 0.0) near[a] = 1;
+    if (sources_ && source_dN_.size() >= static_cast<std::size_t>(3 * n))
+      for (Index a = 0; a < 3 * n; ++a)
+        if (source_dN_[a] != 0.0) near[a % n] = 1;
     Index count = 0;
     for (Index a = 0; a < n; ++a) {
       dead_[a] = frozen_[a] && !near[a];

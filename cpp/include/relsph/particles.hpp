@@ -122,7 +122,7 @@ struct ParticleSet {
     const Index nv = viscous ? n : 0;
     velocity_gradient.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
     momentum_flux.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
-    gradient_correction.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
+    gradient_correction.clear();  // allocated by the density pass when sph.gradient_correction is on
     acceleration.assign(static_cast<std::size_t>(D) * nv, 0.0);
     for (auto* f : {&tau_pi, &tau_Pi, &expansion_rate, &shear_rate_squared}) f->assign(nv, 0.0);
     const Index nc = charged_eos ? n : 0;
