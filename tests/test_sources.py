@@ -371,3 +371,20 @@ def test_3d_bookkeeping(milne: bool) -> None:
     assert b1["jet_energy"][0] + b1["deposited_energy"] == pytest.approx(100.0, rel=1e-12)
     assert b1["deposited_energy"] > 1.0
     assert abs(gain / b1["deposited_energy"] - 1) < 1e-3
+
+
+def test_flow_factor() -> None:
+    """flow_factor: the loss is multiplied by u.n = gamma (1 - v.n_hat) of the fluid at the jet:
+    1 at rest; in a medium moving along the jet at u^x = 0.5 (same rest-frame s) the jet loses
+    gamma (1 - v) times as much; against the flow gamma (1 + v)."""
+    u = 0.5
+    gamma = math.sqrt(1 + u * u)
+    v = u / gamma
+    rates = {}
+    for name, flow, ux in (("rest", True, 0.0), ("plain", False, 0.5), ("along", True, 0.5), ("against", True, -0.5)):
+        sim = box(False, 0.3, 1e-4, [jet(flow_factor=flow)], u=(ux, 0.0))
+        sim.advance(1e-4)
+        rates[name] = sim.source_history()["energy_loss_rate"][0]
+    assert rates["rest"] == pytest.approx(rates["plain"], rel=1e-12)  # a uniform flow does not change s
+    assert rates["along"] == pytest.approx(rates["plain"] * gamma * (1 - v), rel=1e-12)
+    assert rates["against"] == pytest.approx(rates["plain"] * gamma * (1 + v), rel=1e-12)

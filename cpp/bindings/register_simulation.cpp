@@ -69,6 +69,7 @@ relsph::JetSource jet_from_dict(const py::dict& d) {
   j.h_jet = get<double>(d, "h_jet", j.h_jet);
   j.T_cut = get<double>(d, "T_cut", j.T_cut);
   j.slab_width = get<double>(d, "slab_width", j.slab_width);
+  j.flow_factor = get<bool>(d, "flow_factor", j.flow_factor);
   if (d.contains("deposition")) j.deposition = relsph::parse_deposition(d["deposition"].cast<std::string>(), j.key + ".deposition");
   return j;
 }

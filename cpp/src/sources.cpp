@@ -176,6 +176,7 @@ SourceSet::SourceSet(const SourceGeometry& geometry, std::vector<JetSource> jets
     s.inv_s0 = 1.0 / j.s0;
     s.T_cut = units::gev_to_inverse_fm(j.T_cut);
     s.mode = j.deposition;
+    s.flow_factor = j.flow_factor;
     jet_int_.push_back(s);
   }
   for (const FileDeposit& d : deposits_) {
@@ -391,6 +392,23 @@ double SourceSet::deposition_weights(double tau, const double* x_src, double h_s
   return Z;
 }
 
+double SourceSet::flow_factor(const Internal& s, double Z, const SourceInput& in) const {
+  // u_mu n^mu with n = (1, n_hat): gamma - u_hat . n_hat, averaged over the deposition kernel
+  // (weights kernel_ of the last probe), never negative
+  const Index n = in.n;
+  const int D = geometry_.dimension;
+  const double* kb = kernel_.data();
+  double g = 0.0, un = 0.0;
+  for (Index a = 0; a < n; ++a) {
+    if (kb[a] == 0.0) continue;
+    g += kb[a] * in.gamma[a];
+    double dot = 0.0;
+    for (int k = 0; k < D; ++k) dot += in.u_hat[k][a] * s.n[k];
+    un += kb[a] * dot;
+  }
+  return Z > 0.0 ? std::max(0.0, (g - un) / Z) : 0.0;
+}
+
 JetRecord SourceSet::evaluate_jet(int j, double tau, double tau_switch, const SourceInput& in, const double* globals) {
   const Internal& s = jet_int_.at(static_cast<std::size_t>(j));
   JetRecord r;
@@ -403,7 +421,7 @@ JetRecord SourceSet::evaluate_jet(int j, double tau, double tau_switch, const So
   r.entropy_density = p[1];
   r.temperature = p[2];
   r.active = r.energy > 0.0 && r.temperature > s.T_cut && p[0] > 0.0;
-  if (r.active) r.rate = r.entropy_density * s.inv_s0 * s.dEdl0;
+  if (r.active) r.rate = r.entropy_density * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, p[0], in) : 1.0);
   return r;
 }
 
@@ -438,7 +456,8 @@ void SourceSet::rates(double tau, double step_start, const SourceInput& in, cons
     const auto p = probe(tau, xs, s.h, in, true);
     const double Z = p[0], sj = p[1], Tj = p[2];
     if (!(Tj > s.T_cut) || !(Z > 0.0)) continue;
-    const double loss = sj * s.inv_s0 * s.dEdl0;  // dE/dl = dE/dtau lost by the jet
+    // dE/dl = dE/dtau lost by the jet (times u.n of the fluid there with flow_factor)
+    const double loss = sj * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, Z, in) : 1.0);
     const double R = loss / s.slab;               // what the fluid (per unit eta in 2D) receives
     const bool fluid = s.mode == Deposition::FluidVelocity;
     const double rp[3] = {R * s.n[0], R * s.n[1], R * s.n[2]};

@@ -368,6 +368,11 @@ class DijetSource(_Section):
         description="(2+1)D: the source is spread over Delta eta (Milne) or Delta z [fm] (Cartesian); "
         "null = 0.1 (Milne) or 1 fm (Cartesian); not used in (3+1)D",
     )
+    flow_factor: bool = Field(
+        False,
+        description="multiply dE/dl by u.n = gamma (1 - v.n_hat) of the fluid at the jet (the loss in a "
+        "moving medium; fluid swept along with the jet stops absorbing)",
+    )
 
 
 class FileSource(_Section):

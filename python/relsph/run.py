@@ -285,6 +285,7 @@ def source_terms(cfg: RunConfig, core: Any = None) -> tuple[list[dict[str, Any]]
                         "T_cut": float(src.T_cut),
                         "slab_width": float(src.slab_width),
                         "deposition": src.deposition,
+                        "flow_factor": bool(src.flow_factor),
                     }
                 )
         else:

@@ -120,6 +120,10 @@ struct JetSource {
   double T_cut = 0.15;                    ///< deposition stops below this temperature [GeV]
   double slab_width = 0.1;                ///< (2+1)D only: Delta eta (Milne) or Delta z [fm]
   Deposition deposition = Deposition::JetVelocity;
+  /// Multiply dE/dl by u_mu n^mu = gamma (1 - v.n_hat) of the fluid at the jet (kernel-weighted
+  /// over the deposition kernel): the loss of a jet crossing a moving medium, 1 at rest; a fluid
+  /// swept along with the jet at v -> 1 then stops absorbing. Off by default (§8 as stated).
+  bool flow_factor = false;
 };
 
 /// One file deposit, in config units. dp: tetrad components along (x, y, eta|z), the eta one
@@ -258,6 +262,7 @@ class SourceSet {
     // jets
     double E0 = 0.0, dEdl0 = 0.0, inv_s0 = 0.0, T_cut = 0.0;
     Deposition mode = Deposition::JetVelocity;
+    bool flow_factor = false;
     // deposits: rates lost by the source (per unit time)
     double rE = 0.0, rp[3] = {0, 0, 0}, rn[3] = {0, 0, 0};
   };
@@ -273,6 +278,7 @@ class SourceSet {
   std::array<double, 3> deposit(const SourceInput& in, double Z, double R, const double* rate_p, bool fluid,
                                 const double* rate_n, double* const* dP, double* const* dN);
   void ensure_scratch(Index n);
+  double flow_factor(const Internal& s, double Z, const SourceInput& in) const;
 
   SourceGeometry geometry_;
   std::vector<JetSource> jets_;
