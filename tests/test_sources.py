@@ -248,6 +248,13 @@ def test_dijet_run_output_and_summary(run_hydro: Any) -> None:
         tau = g["tau"][()]
         np.testing.assert_allclose(pos[jets == 0, 0], tau[jets == 0] - 1.0, atol=1e-12)
         np.testing.assert_allclose(pos[jets == 1, 0], -(tau[jets == 1] - 1.0), atol=1e-12)
+        # per-step deposited totals: what the two jets have lost, over the slab, at every record
+        energy = g["energy"][()]
+        dep = g["deposited_energy"][()]
+        for t in np.unique(tau):
+            rows = tau == t
+            assert dep[rows][0] == pytest.approx(np.sum(100.0 - energy[rows]) / 0.1, rel=1e-10, abs=1e-9)
+        assert np.all(np.diff(dep[jets == 0]) >= 0) and dep[-1] > 0
     text = format_summary(run.result)
     assert "deposited by sources" in text and "E(tau) + work - E(tau0) - deposited" in text
     # the balance is second order in dt (measured 1.4e-2 at the adaptive step, 1e-4 at dt = 0.01)

@@ -239,7 +239,8 @@ void register_simulation(py::module_& m) {
             const auto h = self.impl->source_history();
             const auto m = static_cast<py::ssize_t>(h.size());
             py::array_t<double> tau(m), energy(m), s(m), T(m), rate(m), active(m), jet(m);
-            py::array_t<double> pos({m, static_cast<py::ssize_t>(3)});
+            py::array_t<double> pos({m, static_cast<py::ssize_t>(3)}), dmom({m, static_cast<py::ssize_t>(3)});
+            py::array_t<double> denergy(m);
             const double hb = relsph::units::hbarc;
             for (py::ssize_t i = 0; i < m; ++i) {
               const auto& r = h[static_cast<std::size_t>(i)];
@@ -251,6 +252,8 @@ void register_simulation(py::module_& m) {
               T.mutable_at(i) = r.temperature * hb;
               rate.mutable_at(i) = r.rate * hb;
               active.mutable_at(i) = r.active ? 1.0 : 0.0;
+              denergy.mutable_at(i) = r.deposited_energy * hb;
+              for (int k = 0; k < 3; ++k) dmom.mutable_at(i, k) = r.deposited_momentum[k] * hb;
             }
             py::dict d;
             d["jet"] = jet;
@@ -261,6 +264,8 @@ void register_simulation(py::module_& m) {
             d["temperature"] = T;
             d["energy_loss_rate"] = rate;
             d["active"] = active;
+            d["deposited_energy"] = denergy;
+            d["deposited_momentum"] = dmom;
             return d;
           },
           "Jet records (one per jet at the start of every step): jet index, tau [fm/c], position (x, y [fm], eta "

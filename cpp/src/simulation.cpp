@@ -257,9 +257,7 @@ class Simulation final : public SimulationBase {
     require_initialised();
     const double* y = particles_.state.data();
     refresh(y);
-    if (sources_ && sources_->jet_count() > 0 &&
-        (sources_->history().empty() || sources_->history().back().tau != tau_))
-      record_sources(y);  // the jets at the snapshot time (each step records its start)
+    if (sources_ && sources_->jet_count() > 0) record_sources(y);  // the jets at the snapshot time
     const Index n = particles_.size();
     const StateLayout& L = particles_.layout;
     std::vector<NamedField> out;
@@ -859,7 +857,11 @@ class Simulation final : public SimulationBase {
                     dN);
   }
 
-  void record_sources(const double* y) { sources_->record(tau_, source_input(y), particles_.layout.globals(y) + kNumGlobals); }
+  /// One record per jet at tau_ (once: a snapshot and the next step's start share a time).
+  void record_sources(const double* y) {
+    if (!sources_->history().empty() && sources_->history().back().tau == tau_) return;
+    sources_->record(tau_, source_input(y), particles_.layout.globals(y) + kNumGlobals);
+  }
 
   void set_sources(const std::vector<JetSource>& jets, const std::vector<FileDeposit>& deposits) override {
     if (initialised_) throw Error("sources must be set before initialise()");

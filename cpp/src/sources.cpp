@@ -484,7 +484,12 @@ void SourceSet::rates(double tau, double step_start, const SourceInput& in, cons
 }
 
 void SourceSet::record(double tau, const SourceInput& in, const double* globals) {
-  for (int j = 0; j < jet_count(); ++j) history_.push_back(evaluate_jet(j, tau, tau, in, globals));
+  for (int j = 0; j < jet_count(); ++j) {
+    JetRecord r = evaluate_jet(j, tau, tau, in, globals);
+    r.deposited_energy = globals[deposited_energy_slot()];
+    for (int k = 0; k < 3; ++k) r.deposited_momentum[k] = globals[deposited_momentum_slot(k)];
+    history_.push_back(r);
+  }
 }
 
 }  // namespace relsph

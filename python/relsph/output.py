@@ -194,6 +194,13 @@ SOURCES_DATASETS: dict[str, Entry] = {
     "temperature": Entry("M", "GeV", "SPH-interpolated temperature at the jet"),
     "energy_loss_rate": Entry("M", "GeV/fm", "dE/dl = (s/s0) dE/dl|0 while active, else 0"),
     "active": Entry("M", "1", "1 while the jet deposits (formed, energy left, T above T_cut)"),
+    "deposited_energy": Entry(
+        "M", "GeV", "energy all sources have given the fluid up to tau (cumulative; per unit eta_s in (2+1)D Milne): "
+        "the per-step totals"
+    ),
+    "deposited_momentum": Entry(
+        "M×3", "GeV", "momentum given so far, tetrad components (the eta one is tau T^{tau eta}, not scaled by tau)"
+    ),
 }
 
 FREEZEOUT_ATTRIBUTES: dict[str, Entry] = {

@@ -173,6 +173,10 @@ struct JetRecord {
   double temperature = 0.0;              ///< T(x_jet) [1/fm]
   double rate = 0.0;                     ///< dE/dl lost by the jet [1/fm^2]; 0 when inactive
   bool active = false;
+  /// The whole set's cumulative deposited energy [1/fm] and momentum (tetrad) at tau, in the
+  /// fluid's normalisation (per unit eta in (2+1)D Milne): the per-step totals.
+  double deposited_energy = 0.0;
+  double deposited_momentum[3] = {0.0, 0.0, 0.0};
 };
 
 /// Uniform transverse angle in [0, 2 pi) from a seed: std::mt19937_64 (standardised), its first
