@@ -31,12 +31,12 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from .analytic import _hbarc, gubser_radial_velocity, lattice
+from .analytic import _hbarc
 from .gubser_viscous import (
     ATOL,
     RTOL,
     ViscousInitialState,
-    de_sitter_time,
+    gubser_lattice,
     shear_stress_tensor,
 )
 from .state import FloatArray, InitialConditionError
@@ -241,9 +241,7 @@ def charged_gubser(
     if not eos_c > 0.0:
         raise _eos_fail("c", f"must be > 0, got {eos_c!r}")
     a = charge_weights(float(T0), mu0)
-    xy, volume = lattice([extent, extent], [spacing, spacing], "gubser")
-    r = np.hypot(xy[:, 0], xy[:, 1])
-    rho = de_sitter_time(tau0, r, q)
+    xy, volume, rho, u = gubser_lattice(q, tau0, extent, spacing)
     solution = ChargedViscousGubser(
         eta_over_s, tau_pi_coefficient, T_hat, mu_over_T, a, float(rho.min()), float(rho.max())
     )
@@ -251,11 +249,6 @@ def charged_gubser(
     hbarc = _hbarc()
     T = T_hat_r / tau0 * hbarc  # GeV
     mu = mu_hat_r / tau0 * hbarc  # GeV, N x 3
-
-    ur = gubser_radial_velocity(tau0, r, q)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(r > 0.0, ur / r, 0.0)
-    u = xy * scale[:, None]
 
     shear: Optional[FloatArray] = None
     if eta_over_s > 0.0:

@@ -84,6 +84,19 @@ class ViscousInitialState(InitialState):
             object.__setattr__(self, "bulk_pressure", bulk)
 
 
+def gubser_lattice(
+    q: float, tau0: float, extent: float, spacing: float
+) -> tuple[FloatArray, float, FloatArray, FloatArray]:
+    """The square lattice |x|, |y| <= extent of the Gubser initial states at tau0: positions
+    (N x 2), cell volume, de Sitter time rho and the Gubser flow (u^x, u^y) (N x 2)."""
+    xy, volume = lattice([extent, extent], [spacing, spacing], "gubser")
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    ur = gubser_radial_velocity(tau0, r, q)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(r > 0.0, ur / r, 0.0)
+    return xy, volume, de_sitter_time(tau0, r, q), xy * scale[:, None]
+
+
 def de_sitter_time(tau: float, r: FloatArray, q: float) -> FloatArray:
     """rho(tau, r): sinh rho = -(1 - q^2 tau^2 + q^2 r^2) / (2 q tau)."""
     r = np.asarray(r, dtype=np.float64)
@@ -207,9 +220,7 @@ def viscous_gubser(
     for name, value in (("q", q), ("tau0", tau0)):
         if not value > 0.0:
             raise _fail(name, f"must be > 0, got {value!r}")
-    xy, volume = lattice([extent, extent], [spacing, spacing], "gubser")
-    r = np.hypot(xy[:, 0], xy[:, 1])
-    rho = de_sitter_time(tau0, r, q)
+    xy, volume, rho, u = gubser_lattice(q, tau0, extent, spacing)
     solution = ViscousGubser(
         eta_over_s, tau_pi_coefficient, T_hat, float(rho.min()), float(rho.max())
     )
@@ -220,10 +231,6 @@ def viscous_gubser(
 
     thermo = _core.ConformalEoS(float(eos_c)).from_temperature(T)
     enthalpy = np.asarray(thermo["energy_density"]) + np.asarray(thermo["pressure"])  # GeV/fm^3
-    ur = gubser_radial_velocity(tau0, r, q)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(r > 0.0, ur / r, 0.0)
-    u = xy * scale[:, None]
     pi = shear_stress_tensor(enthalpy * pibar, u[:, 0], u[:, 1])
     return ViscousInitialState(
         position=xy,
