@@ -36,13 +36,18 @@ def l2(value: Array, reference: Array) -> float:
 
 def run_input(name: str, folder: Path, overrides: list[str] | None = None) -> HydroRun:
     cfg = load_config(INPUT / name, overrides or [])
+    folder.mkdir(parents=True, exist_ok=True)
     return run_config(cfg.model_dump(mode="json"), folder / (Path(name).stem + ".h5"))
 
 
 @pytest.fixture(scope="module")
 def vgcc_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, HydroRun]:
     folder = tmp_path_factory.mktemp("vgcc")
-    return {"B": run_input("gubser_charges.yaml", folder), "BSQ": run_input("gubser_charges_bsq.yaml", folder)}
+    return {
+        "B": run_input("gubser_charges.yaml", folder),
+        "BSQ": run_input("gubser_charges_bsq.yaml", folder),
+        "BSQ_corrected": run_input("gubser_charges_bsq.yaml", folder / "corrected", ["sph.gradient_correction=true"]),
+    }
 
 
 MU_OVER_T = {"B": (0.3, 0.0, 0.0), "BSQ": (0.3, 0.2, 0.1)}
@@ -84,6 +89,27 @@ def test_vgcc_against_semi_analytic(vgcc_runs: dict[str, HydroRun], case: str, t
     for key, value in err.items():
         bound = (0.02 if tau == 1.5 else 0.036) if key == "pi_xx" else 0.01
         assert value < bound, (key, err)
+
+
+@pytest.mark.slow
+def test_vgcc_gradient_correction(vgcc_runs: dict[str, HydroRun]) -> None:
+    """sph.gradient_correction (linear-exact gradients in the relaxation equations): pi^xx of the
+    three-charge VGCC run within 2 % at tau = 1.5 and 2.5 % at tau = 2, the rest unchanged,
+    charges exact and energy conserved as without it."""
+    run = vgcc_runs["BSQ_corrected"]
+    # measured: tau 1.5: pi^xx 1.18 % (1.78 % without); tau 2.0: 2.25 % (3.27 % without);
+    # T 0.26 %, mu 0.27 %, n 0.75 %, u^x 0.24 % at tau 2, as without
+    for tau, bound in ((1.5, 0.014), (2.0, 0.025)):
+        err = vgcc_errors(run, "BSQ", tau)
+        plain = vgcc_errors(vgcc_runs["BSQ"], "BSQ", tau)
+        assert err["pi_xx"] < bound and err["pi_xx"] < 0.75 * plain["pi_xx"], (tau, err, plain)
+        for key in err:
+            if key != "pi_xx":
+                assert err[key] < max(1.05 * plain[key], 1e-3), (key, err, plain)
+    charges = run.conservation["charges"]
+    np.testing.assert_allclose(charges, np.broadcast_to(charges[0], charges.shape), rtol=1e-13, atol=0)
+    total = run.conservation["energy"] + run.conservation["longitudinal_work"]
+    assert np.max(np.abs(total / total[0] - 1)) < 5e-5  # measured 2.2e-5 (1.4e-5 without)
 
 
 @pytest.mark.slow

@@ -167,7 +167,11 @@ def gubser_reference() -> vg.Solution:
 @pytest.fixture(scope="module")
 def gubser_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, HydroRun]:
     folder: Path = tmp_path_factory.mktemp("viscous_gubser")
-    return {name: run_config(gubser_config(*res), folder / f"{name}.h5") for name, res in GUBSER_RESOLUTIONS.items()}
+    runs = {name: run_config(gubser_config(*res), folder / f"{name}.h5") for name, res in GUBSER_RESOLUTIONS.items()}
+    corrected = gubser_config(*GUBSER_RESOLUTIONS["fine"])
+    corrected["sph"]["gradient_correction"] = True
+    runs["fine_corrected"] = run_config(corrected, folder / "fine_corrected.h5")
+    return runs
 
 
 def symmetry_lines(run: HydroRun) -> Array:
@@ -209,6 +213,27 @@ def test_viscous_gubser_converges(gubser_runs: dict[str, HydroRun], tau: float) 
     # pi^etaeta 1.9 -> 0.84 %; tau 2.0: 0.55 -> 0.26, 0.76 -> 0.27, 8.3 -> 3.1, 2.2 -> 1.0 %
     for key in coarse:
         assert fine[key] < 0.7 * coarse[key], (key, coarse, fine)
+
+
+@pytest.mark.slow
+def test_viscous_gubser_gradient_correction(gubser_runs: dict[str, HydroRun]) -> None:
+    """sph.gradient_correction: the linear-exact velocity gradient in the relaxation equations
+    brings pi closer to the reference on the stretched particle set, while the entropy
+    production keeps the plain gradient that pairs with the stress divergence, so the total
+    energy is conserved as well as without the correction."""
+    plain, corrected = gubser_runs["fine"], gubser_runs["fine_corrected"]
+    # measured pi^xx: 1.75 -> 1.21 % (tau 1.5), 3.12 -> 2.19 % (tau 2); tau^2 pi^etaeta
+    # 0.84 -> 0.54 %, 1.01 -> 0.74 %; T and u^x unchanged (0.26 %, 0.27 -> 0.26 % at tau 2)
+    for tau, bound in ((1.5, 0.014), (2.0, 0.025)):
+        p, c = gubser_errors(plain, tau), gubser_errors(corrected, tau)
+        assert c["pi_xx"] < bound and c["pi_xx"] < 0.8 * p["pi_xx"], (tau, p, c)
+        assert c["pi_etaeta"] < 0.8 * p["pi_etaeta"], (tau, p, c)
+        assert c["T"] < 1.05 * p["T"] and c["ux"] < 1.05 * p["ux"], (tau, p, c)
+    drift = {}
+    for name, run in (("plain", plain), ("corrected", corrected)):
+        total = run.conservation["energy"] + run.conservation["longitudinal_work"]
+        drift[name] = np.max(np.abs(total / total[0] - 1))
+    assert drift["corrected"] < 1.2 * drift["plain"] and drift["corrected"] < 3e-5, drift  # measured 1.33e-5 / 1.28e-5
 
 
 @pytest.mark.slow

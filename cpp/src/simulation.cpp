@@ -628,13 +628,14 @@ class Simulation final : public SimulationBase {
               A(i, j) = vgrad[(i * D + j) * n + a];
               L(i, j) = lgrad[(i * D + j) * n + a] * inv_sum;
             }
+          // The corrected gradient replaces L in its array and drives only the relaxation
+          // equations; the plain difference form stays in velocity_gradient for the entropy
+          // production, whose pairing with the stress divergence keeps energy conserved.
           const double det = L.determinant();
-          if (std::isfinite(det) && det > kMinCorrectionDeterminant) {
-            const Eigen::Matrix<double, D, D> G = A * L.inverse();
-            for (int i = 0; i < D; ++i)
-              for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] = G(i, j) * inv_sum * (j == kEta ? inv_tau : 1.0);
-            continue;
-          }
+          const bool usable = std::isfinite(det) && det > kMinCorrectionDeterminant;
+          const Eigen::Matrix<double, D, D> G = usable ? Eigen::Matrix<double, D, D>(A * L.inverse()) : A;
+          for (int i = 0; i < D; ++i)
+            for (int j = 0; j < D; ++j) lgrad[(i * D + j) * n + a] = G(i, j) * inv_sum * (j == kEta ? inv_tau : 1.0);
         }
         for (int i = 0; i < D; ++i)
           for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] *= inv_sum * (j == kEta ? inv_tau : 1.0);
@@ -1204,6 +1205,17 @@ class Simulation final : public SimulationBase {
       for (int j = 0; j < D; ++j) p.dudx[axes_[j] - 1][axes_[i]] = P.velocity_gradient[(i * D + j) * n + a];
     for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
       p.dudx[j][0] = (p.u[1] * p.dudx[j][1] + p.u[2] * p.dudx[j][2] + p.u[3] * p.dudx[j][3]) / p.u[0];
+    p.corrected = settings_.gradient_correction;
+    if (p.corrected) {
+      for (auto& row : p.dudx_corrected)
+        for (double& v : row) v = 0.0;
+      for (int i = 0; i < D; ++i)
+        for (int j = 0; j < D; ++j)
+          p.dudx_corrected[axes_[j] - 1][axes_[i]] = P.gradient_correction[(i * D + j) * n + a];
+      for (int j = 0; j < 3; ++j)
+        p.dudx_corrected[j][0] = (p.u[1] * p.dudx_corrected[j][1] + p.u[2] * p.dudx_corrected[j][2] +
+                                  p.u[3] * p.dudx_corrected[j][3]) / p.u[0];
+    }
     p.tau = tau;
     p.milne = Coords::is_milne;
     p.S = L.specific_entropy(y)[a];
@@ -1319,7 +1331,7 @@ class Simulation final : public SimulationBase {
         double acc[3] = {0, 0, 0};
         for (int k = 0; k < D; ++k) acc[axes_[k] - 1] = particles_.acceleration[k * n + a];
         viscous::Kinematics kin;
-        viscous::kinematics(p, acc, kin);
+        viscous::kinematics(p, acc, kin, p.corrected ? p.dudx_corrected : p.dudx);  // as the relaxation sees it
         static constexpr int ia[5] = {1, 1, 1, 2, 2}, ib[5] = {1, 2, 3, 2, 3};
         for (int q = 0; q < kShear; ++q) next[q * n + a] = settings_.shear ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
         next[kShear * n + a] = settings_.bulk ? -p.tc.zeta * kin.theta : 0.0;

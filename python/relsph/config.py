@@ -299,7 +299,7 @@ class SPHConfig(_Section):
     gradient_correction: bool = Field(
         False,
         description="viscous runs: velocity gradients exact for linear flow on a distorted particle "
-        "set (more accurate pi, less exact total energy; docs/validation.md)",
+        "set, in the relaxation equations (more accurate pi, +19 % CPU; docs/validation.md)",
     )
 
 

@@ -79,6 +79,10 @@ inline double contract(const double (&A)[4][4], const double (&B)[4][4]) {
 struct ParticleState {
   double u[4];          ///< (gamma, u^1, u^2, u^3), tetrad
   double dudx[3][4];    ///< grad_hat_j u^b, j = 1..3 (rows), b = 0..3 (b = 0: grad gamma)
+  /// sph.gradient_correction: the linear-exact gradient, used in the relaxation equations
+  /// only (the entropy production keeps dudx, paired with the stress divergence).
+  bool corrected = false;
+  double dudx_corrected[3][4];
   double tau;
   bool milne;
   double S, Pi, p5[5];  ///< specific entropy, bulk pressure, evolved shear components
@@ -134,11 +138,12 @@ struct Kinematics {
   double sigma[4][4], omega[4][4], Du[4], Delta[4][4];
 };
 
-inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k) {
+inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k,
+                       const double (&dudx)[3][4]) {
   const double* u = p.u;
   double grad[4][4];  // grad_hat_a u^b
   for (int j = 1; j < 4; ++j)
-    for (int b = 0; b < 4; ++b) grad[j][b] = p.dudx[j - 1][b];
+    for (int b = 0; b < 4; ++b) grad[j][b] = dudx[j - 1][b];
   if (p.milne) {
     grad[3][0] += u[3] / p.tau;
     grad[3][3] += u[0] / p.tau;
@@ -148,7 +153,7 @@ inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k)
   for (int i = 1; i < 4; ++i) udota += u[i] * acc[i - 1];
   for (int b = 0; b < 4; ++b) {
     double adv = 0.0;
-    for (int j = 1; j < 4; ++j) adv += (u[j] / u[0]) * p.dudx[j - 1][b];
+    for (int j = 1; j < 4; ++j) adv += (u[j] / u[0]) * dudx[j - 1][b];
     grad[0][b] = (b == 0 ? udota / u[0] : acc[b - 1]) - adv;
   }
   k.theta = grad[0][0] + grad[1][1] + grad[2][2] + grad[3][3];
@@ -180,48 +185,52 @@ inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k)
 ///       + phi6 Pi pi^{ab} + 2 tau_pi pi_c^{<a} omega^{b>c}
 ///   dS/dtau = (pi:sigma - Pi theta)/(gamma sigma T),  d/dtau = D/gamma along the particle,
 /// with D pi^{ab} = gamma d pi^{ab}/dtau + (u^3/tau)(K pi + pi K^T)^{ab} in Milne (K^0_3 = K^3_0 = 1).
+inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k) { kinematics(p, acc, k, p.dudx); }
+
 inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
-  Kinematics k;
+  Kinematics k, kc;
   kinematics(p, acc, k);
+  if (p.corrected) kinematics(p, acc, kc, p.dudx_corrected);
+  const Kinematics& kr = p.corrected ? kc : k;  // drives the relaxation equations
   double pi[4][4] = {};
   if (p.shear) reconstruct_shear<double>(p.u, p.p5, pi);
   const TransportCoefficients& c = p.tc;
   const double gamma = p.u[0];
   const double sigma_rest = p.sigma_star / (p.J * gamma);
-  r.theta = k.theta;
-  r.sigma_sq = contract(k.sigma, k.sigma);
+  r.theta = kr.theta;  // diagnostics: the more accurate gradient
+  r.sigma_sq = contract(kr.sigma, kr.sigma);
   r.pi_sigma = p.shear ? contract(pi, k.sigma) : 0.0;
   if (p.shear) {
     double R[4][4], tmp[4][4], proj[4][4];
     for (int a = 0; a < 4; ++a)
       for (int b = 0; b < 4; ++b)
-        R[a][b] = 2.0 * c.eta * k.sigma[a][b] - c.delta_pipi * pi[a][b] * k.theta +
-                  c.lambda_piPi * p.Pi * k.sigma[a][b] + c.phi6 * p.Pi * pi[a][b];
+        R[a][b] = 2.0 * c.eta * kr.sigma[a][b] - c.delta_pipi * pi[a][b] * kr.theta +
+                  c.lambda_piPi * p.Pi * kr.sigma[a][b] + c.phi6 * p.Pi * pi[a][b];
     if (c.tau_pipi != 0.0) {
-      product(pi, k.sigma, tmp);
-      project(k.Delta, tmp, proj);
+      product(pi, kr.sigma, tmp);
+      project(kr.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) R[a][b] -= c.tau_pipi * proj[a][b];
     }
     if (c.phi7 != 0.0) {
       product(pi, pi, tmp);
-      project(k.Delta, tmp, proj);
+      project(kr.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) R[a][b] += c.phi7 * proj[a][b];
     }
     if (p.vorticity) {
       double omegaT[4][4];
       for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) omegaT[a][b] = k.omega[b][a];
+        for (int b = 0; b < 4; ++b) omegaT[a][b] = kr.omega[b][a];
       product(pi, omegaT, tmp);
-      project(k.Delta, tmp, proj);
+      project(kr.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) R[a][b] += 2.0 * c.tau_pi * proj[a][b];
     }
     double piDu[4];  // pi^{ac} D u_c
     for (int a = 0; a < 4; ++a) {
       double s = 0.0;
-      for (int cc = 0; cc < 4; ++cc) s += pi[a][cc] * metric[cc] * k.Du[cc];
+      for (int cc = 0; cc < 4; ++cc) s += pi[a][cc] * metric[cc] * kr.Du[cc];
       piDu[a] = s;
     }
     static constexpr int ia[5] = {1, 1, 1, 2, 2}, ib[5] = {1, 2, 3, 2, 3};
@@ -238,7 +247,7 @@ inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
   }
   if (p.bulk) {
     const double pipi = p.shear ? contract(pi, pi) : 0.0;
-    const double DPi = (-c.zeta * k.theta - c.delta_PiPi * p.Pi * k.theta + c.lambda_Pipi * r.pi_sigma +
+    const double DPi = (-c.zeta * kr.theta - c.delta_PiPi * p.Pi * kr.theta + c.lambda_Pipi * (p.corrected ? contract(pi, kr.sigma) : r.pi_sigma) +
                         c.phi1 * p.Pi * p.Pi + c.phi3 * pipi - p.Pi) /
                        c.tau_Pi;
     r.dPi = DPi / gamma;
@@ -320,7 +329,7 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   }
   // sigma:sigma is quadratic in a: from the kinematics at the solution.
   Kinematics k;
-  kinematics(p, acc, k);
+  kinematics(p, acc, k, p.corrected ? p.dudx_corrected : p.dudx);
   r.sigma_sq = contract(k.sigma, k.sigma);
 }
 
