@@ -4,6 +4,9 @@
   tau_V d^2n/dt^2 + dn/dt = D d^2n/dx^2 with D = kappa/(chi T), chi = dn/dmu = 4 c T^2 (conformal
   EoS with charges, T0 = mu_B0), so its variance grows by 2 D (t - tau_V (1 - exp(-t/tau_V)));
 - total B conserved to round-off (pair-antisymmetric divergence), entropy produced;
+- the same Gaussian in a medium moving at v = 0.3 and 0.6: the lab-frame profile against the
+  Fourier solution of the covariant linear equations (tests/analytic/moving_diffusion.py), which
+  the form that drops V^t and u D(mu/T) misses by 2-5 %;
 - Milne (1+1)D: the same bookkeeping along eta_s; through the configuration; bad input.
 """
 
@@ -15,6 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from analytic import moving_diffusion
 from relsph import _core
 from relsph.config import ConfigError, config_from_dict
 from relsph.eos import make_eos
@@ -77,6 +81,59 @@ def test_gaussian_spreads_as_the_telegraph_equation(C_tau: float) -> None:
     # Fick: the current flows down the gradient, outwards on both sides of the bump
     assert np.all(V[(x > 0.3) & (x < 1.5), 0] > 0) and np.all(V[(x < -0.3) & (x > -1.5), 0] < 0)
     assert np.all(V[:, 1:] == 0.0)  # S and Q are not evolved
+
+
+@pytest.mark.parametrize("v", [0.3, 0.6])
+def test_gaussian_in_a_moving_medium(v: float) -> None:
+    """Diffusion is covariant: in a uniform flow the lab-frame profile follows the boosted
+    equations (V^t = v V^x in the charge flux, the u D(mu/T) part of nabla^mu(mu/T), the
+    projector term), not just an advected telegraph equation."""
+    kappa, C_tau, dx, t_end, T, w = 1.0, 0.5, 0.02, 2.0, 0.3, 0.5
+    s = _core.Settings()
+    s.dimension = 1
+    s.coordinates = "cartesian"
+    s.h = s.h_eta = 2 * dx
+    s.tau0 = 0.0
+    s.dt = 0.002
+    s.charges = ["B"]
+    s.diffusion = True
+    s.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
+    s.diffusion_tau_coefficient = C_tau
+    sim = _core.Simulation(s, make_eos("conformal"))
+    x = np.arange(-7, 9 + 1e-9, dx)
+    n = x.size
+    mu = np.zeros((n, 3))
+    mu[:, 0] = 0.01 * T * np.exp(-(x**2) / (2 * w**2))
+    sim.initialise(x[:, None], np.full((n, 1), v / math.sqrt(1 - v * v)), np.full(n, dx), "temperature",
+                   np.full(n, T), charge_field="chemical_potential", charges=mu)
+    amplitude = float(sim.snapshot()["charge_density"][:, 0].max())
+    c0 = sim.conservation()
+    sim.advance(t_end)
+    snap = sim.snapshot()
+    Ti = T / HBARC
+    D, tau_V = kappa / (4 * C_EOS * Ti), C_tau / Ti
+    grid = (np.arange(4096) - 2048) * (60.0 / 4096)
+    initial = amplitude * np.exp(-(grid**2) / (2 * w**2))
+    xx = snap["position"][:, 0]
+    near = np.abs(xx - v * t_end) < 3.0  # the bump, away from the fluid's free ends
+    nB = snap["charge_density"][near, 0]
+    full = moving_diffusion.density(xx[near], t_end, v, D, tau_V, initial, grid)
+    first = moving_diffusion.density(xx[near], t_end, v, D, tau_V, initial, grid, first_order=True)
+    err = float(np.sqrt(np.sum((nB - full) ** 2) / np.sum(full**2)))
+    err_first = float(np.sqrt(np.sum((nB - first) ** 2) / np.sum(first**2)))
+    # measured: 7.8e-4 (v 0.3), 1.1e-3 (v 0.6; 8.2e-4 at dx 0.01); against the first-order form
+    # 1.7e-2, 5.1e-2; at rest 6.6e-4
+    assert err < 2e-3, err
+    assert err_first > 10 * err, (err, err_first)
+    assert sim.conservation()["charges"][0] == pytest.approx(c0["charges"][0], rel=1e-13)
+    # the conserved total is the lab-frame charge sum vol (gamma n + V^t): without the V^t part
+    # the sum is off by far more than round-off (measured 5.2e-7 at v = 0.6)
+    gamma = np.sqrt(1 + snap["u"][:, 0] ** 2)
+    V_t = snap["u"][:, 0] * snap["diffusion_current"][:, 0] / gamma  # u_mu V^mu = 0
+    lab = float(np.sum(snap["volume"] * (gamma * snap["charge_density"][:, 0] + V_t)))
+    no_Vt = float(np.sum(snap["volume"] * gamma * snap["charge_density"][:, 0]))
+    assert lab == pytest.approx(c0["charges"][0], rel=1e-12)
+    assert abs(no_Vt / c0["charges"][0] - 1) > 1e-7
 
 
 def test_no_diffusion_without_kappa() -> None:

@@ -78,6 +78,10 @@ InversionResult thermo_from_entropy_density(const ChargedEquationOfState& eos, d
   return std::visit([&](const auto& f) { return f.from_entropy_densities(s, n); }, eos);
 }
 
+PressureDerivatives pressure_derivatives(const ChargedEquationOfState& eos, double T, const double (&mu)[3]) {
+  return std::visit([&](const auto& f) { return f.derivatives(T, mu); }, eos);
+}
+
 const char* family_name(const ChargedEquationOfState& eos) {
   switch (eos.index()) {
     case 0: return "conformal";

@@ -729,7 +729,7 @@ class Simulation final : public SimulationBase {
         const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
         P.entropy_density[a] = S[a] * sigma;
         if constexpr (Charged)
-          for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = L.specific_charge(y, X)[a] * sigma;
+          for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = rest_specific_charge(y, a, X, J) * sigma;
       }
       const Index first = evaluate_thermo_block(*ceos_, b, lo, hi);
       if (first >= 0) bad = std::min(bad, first);
@@ -771,6 +771,8 @@ class Simulation final : public SimulationBase {
     const double t4 = omp_get_wtime();
     if constexpr (Viscous) viscous_update(tau, y, dydt);
     else ideal_update(tau, y, dydt);
+    if constexpr (Charged)
+      if (diffusion_) diffusion_relaxation(tau, y, dydt);  // needs this stage's D u, D s, D n
     timings_[0] += t1 - t0;
     timings_[1] += t2 - t1;
     timings_[2] += t3 - t2;
@@ -915,11 +917,28 @@ class Simulation final : public SimulationBase {
     dS = (udP - mudN) / (nu * particles_.temperature[a]);
   }
 
-  /// Charge diffusion (charged runs with settings.diffusion): grad(mu/T) by the difference form,
-  /// the relaxation of the currents, and dN_X/dtau = -J (div V_X)/sigma* by the pair-antisymmetric
-  /// form (so the total charges stay exact to round-off). The currents are the tetrad spatial
-  /// components; to first order in the fluid velocity (exact at rest and in Bjorken flow):
-  /// nabla^k alpha = -grad_hat_k alpha, V^0 and the time derivatives in nabla^mu are dropped.
+  /// Time component of a diffusion current from u_mu V^mu = 0 (tetrad): V^0 = u^k V^k / gamma.
+  double current_time_component(const double* y, Index a, int X) const {
+    const StateLayout& L = particles_.layout;
+    double uV = 0.0;
+    for (int k = 0; k < D; ++k) uV += L.u(y, k)[a] * L.diffusion_current(y, X, k)[a];
+    return uV / particles_.gamma[a];
+  }
+
+  /// The rest-frame specific charge N_X = n_X/sigma of particle a. The state carries the
+  /// particle's charge per weight, C_X = J N_X^tau/sigma* = N_X + J V_X^0/sigma* (the
+  /// conserved one: sum nu C is the total charge); without diffusion C = N.
+  double rest_specific_charge(const double* y, Index a, int X, double J) const {
+    const double C = particles_.layout.specific_charge(y, X)[a];
+    if (!diffusion_) return C;
+    return C - J * current_time_component(y, a, X) / particles_.sigma_star[a];
+  }
+
+  /// Charge diffusion (charged runs with settings.diffusion), part 1: grad(mu/T) by the
+  /// difference form, and the change of each particle's charge, dC_X/dtau = -J (div W_X)/sigma*
+  /// by the pair-antisymmetric form (the totals stay exact to round-off), where
+  /// W^k = V^k - V^0 u^k/gamma is the current relative to the particle (tetrad components).
+  /// Part 2, diffusion_relaxation(), evolves the currents once the stage's rates are known.
   void diffusion_pass(double tau, const double* y, double* dydt) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
@@ -961,47 +980,38 @@ class Simulation final : public SimulationBase {
         }
       });
     }
-    // 2. the currents' relaxation
+    // 2. (div W_X)_a / sigma*_a = sum_b nu_b sum_k (W_a/sigma*_a^2 + W_b/sigma*_b^2)^k grad_hat_k W_ab,
+    //    with W/sigma*^2 per particle first (kept in relative_current)
+    double* rel = P.relative_current.data();
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      double kappa[3][3], tau_V;
-      diffusion_coefficients(diffusion_settings_, T[a], kappa, tau_V);
-      const double inv = 1.0 / P.sigma_star[a];
-      for (int k = 0; k < D; ++k) {
-        const double hat = (k == kEta) ? inv_tau : 1.0;
-        double grad[3];
-        for (int Y = 0; Y < 3; ++Y) grad[Y] = P.alpha_gradient[static_cast<std::size_t>(Y * D + k) * n + a] * inv * hat;
-        for (int X = 0; X < 3; ++X) {
-          double target = 0.0;  // kappa nabla^k alpha = -kappa grad_hat_k alpha
-          for (int Y = 0; Y < 3; ++Y) target -= kappa[X][Y] * grad[Y];
-          const double V = L.diffusion_current(y, X, k)[a];
-          L.diffusion_current(dydt, X, k)[a] = charge_on_[X] ? (target - V) / (tau_V * P.gamma[a]) : 0.0;
-        }
+      const double ia = 1.0 / (P.sigma_star[a] * P.sigma_star[a]);
+      for (int X = 0; X < 3; ++X) {
+        const double V0 = current_time_component(y, a, X);
+        for (int k = 0; k < D; ++k)
+          rel[static_cast<std::size_t>(X * D + k) * n + a] =
+              (L.diffusion_current(y, X, k)[a] - V0 * L.u(y, k)[a] / P.gamma[a]) * ia;
       }
     }
-    // 3. (div V_X)_a / sigma*_a = sum_b nu_b sum_k (V_a/sigma*_a^2 + V_b/sigma*_b^2)^k grad_hat_k W_ab
     {
       double* out[kMaxPairFields];
       for (int X = 0; X < 3; ++X) out[X] = P.current_divergence.data() + static_cast<std::size_t>(X) * n;
-      const double* sig = P.sigma_star.data();
       symmetric_pass(3, out, [&](Index lo, Index hi, double* const* acc) {
         for (Index a = lo; a < hi; ++a) {
           double xa[D], sum[3] = {0, 0, 0}, qa[3][D];
           for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
-          const double ia = 1.0 / (sig[a] * sig[a]);
           for (int X = 0; X < 3; ++X)
-            for (int k = 0; k < D; ++k) qa[X][k] = L.diffusion_current(y, X, k)[a] * ia;
+            for (int k = 0; k < D; ++k) qa[X][k] = rel[static_cast<std::size_t>(X * D + k) * n + a];
           for (Index p = off[a]; p < off[a + 1]; ++p) {
             const Index b = idx[p];
             double dx[D], grad[D];
             for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
             Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
             if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
-            const double ib = 1.0 / (sig[b] * sig[b]);
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
               double f = 0.0;
-              for (int k = 0; k < D; ++k) f += (qa[X][k] + L.diffusion_current(y, X, k)[b] * ib) * grad[k];
+              for (int k = 0; k < D; ++k) f += (qa[X][k] + rel[static_cast<std::size_t>(X * D + k) * n + b]) * grad[k];
               sum[X] += nu[b] * f;
               acc[X][b] -= nu[a] * f;
             }
@@ -1015,6 +1025,90 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a)
       for (int X = 0; X < 3; ++X)
         P.diffusion_rate[static_cast<std::size_t>(X) * n + a] = -J * P.current_divergence[static_cast<std::size_t>(X) * n + a];
+  }
+
+  /// Charge diffusion, part 2: the currents relax as
+  ///   tau_V (D V^mu + u^mu V_nu D u^nu) + V^mu = sum_Y kappa_XY nabla^mu alpha_Y,  alpha = mu/T,
+  /// (the u^mu term keeps u_mu V^mu = 0), with nabla^k alpha = -grad_hat_k alpha - u^k D alpha.
+  /// D alpha comes from this stage's rates: D s and D n_X from dS/dtau, dC_X/dtau and
+  /// dsigma/dtau (the rate of the small J V^0/sigma* part of C is left out: second order in
+  /// gradients), mapped to (D T, D mu) by the EoS Hessian d(s, n)/d(T, mu). D u from the
+  /// acceleration; in Milne D V^eta_hat = gamma dV^eta_hat/dtau + (u^eta_hat/tau) V^0, and
+  /// D u^0, D u^eta_hat carry the same connection terms.
+  void diffusion_relaxation(double tau, const double* y, double* dydt) {
+    const StateLayout& L = particles_.layout;
+    const Index n = particles_.size();
+    auto& P = particles_;
+    const double J = Geo::jacobian(tau);
+    const double inv_tau = 1.0 / tau;
+    const double dlogJ = Coords::is_milne ? inv_tau : 0.0;
+    Index bad = n;
+#pragma omp parallel for schedule(static) reduction(min : bad) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a) {
+      if (is_dead(a)) continue;  // zero_rates() cleared its currents' rates
+      double kappa[3][3], tau_V;
+      const double T = P.temperature[a];
+      diffusion_coefficients(diffusion_settings_, T, kappa, tau_V);
+      const double g = P.gamma[a];
+      double u[4] = {g, 0, 0, 0}, acc[4] = {0, 0, 0, 0};  // tetrad
+      for (int k = 0; k < D; ++k) {
+        u[axes_[k]] = L.u(y, k)[a];
+        acc[axes_[k]] = L.u(dydt, k)[a];
+      }
+      double g_rate = 0.0;  // d gamma/dtau
+      for (int i = 1; i < 4; ++i) g_rate += u[i] * acc[i];
+      g_rate /= g;
+      double Du[4];
+      for (int i = 0; i < 4; ++i) Du[i] = g * (i == 0 ? g_rate : acc[i]);
+      if constexpr (Coords::is_milne) {
+        Du[0] += u[3] * u[3] * inv_tau;
+        Du[3] += u[3] * u[0] * inv_tau;
+      }
+      // D alpha from D s, D n and the EoS Hessian
+      const double sig_star = P.sigma_star[a];
+      const double sigma = sig_star / (J * g);
+      const double dsigma = sigma * (P.dsigma_star[a] / sig_star - dlogJ - g_rate / g);  // dsigma/dtau
+      const double S = L.specific_entropy(y)[a];
+      double rhs[4], mu[3], alpha[3], dv[4];
+      rhs[0] = g * (sigma * L.specific_entropy(dydt)[a] + S * dsigma);
+      for (int X = 0; X < 3; ++X) {
+        mu[X] = P.chemical_potential[static_cast<std::size_t>(X) * n + a];
+        alpha[X] = mu[X] / T;
+        rhs[1 + X] = g * (sigma * L.specific_charge(dydt, X)[a] + rest_specific_charge(y, a, X, J) * dsigma);
+      }
+      const PressureDerivatives d = pressure_derivatives(*ceos_, T, mu);
+      double H[4][4];
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) H[i][j] = d.h[i][j];
+      if (!eos_detail::solve4(H, rhs, dv)) {
+        bad = std::min(bad, a);
+        continue;
+      }
+      for (int X = 0; X < 3; ++X) {
+        double V[4] = {current_time_component(y, a, X), 0, 0, 0};
+        for (int k = 0; k < D; ++k) V[axes_[k]] = L.diffusion_current(y, X, k)[a];
+        double VDu = V[0] * Du[0];  // V_nu D u^nu
+        for (int i = 1; i < 4; ++i) VDu -= V[i] * Du[i];
+        for (int k = 0; k < D; ++k) {
+          const int t = axes_[k];
+          double target = 0.0;  // sum_Y kappa_XY nabla^k alpha_Y
+          for (int Y = 0; Y < 3; ++Y) {
+            if (!charge_on_[Y]) continue;
+            const double grad = P.alpha_gradient[static_cast<std::size_t>(Y * D + k) * n + a] / sig_star *
+                                (k == kEta ? inv_tau : 1.0);
+            const double Dalpha = (dv[1 + Y] - alpha[Y] * dv[0]) / T;
+            target -= kappa[X][Y] * (grad + u[t] * Dalpha);
+          }
+          double DV = (target - V[t]) / tau_V - u[t] * VDu;
+          if (Coords::is_milne && t == 3) DV -= u[3] * inv_tau * V[0];
+          L.diffusion_current(dydt, X, k)[a] = charge_on_[X] ? DV / g : 0.0;
+        }
+      }
+    }
+    if (bad < n)
+      throw Error("charge diffusion: singular EoS Hessian d(s, n)/d(T, mu) for particle " + std::to_string(bad) +
+                  " at tau = " + format_number(tau) + " fm/c (T = " + format_number(units::inverse_fm_to_gev(P.temperature[bad])) +
+                  " GeV)");
   }
 
   /// Ideal per-particle update: eom.hpp's closed-form solution of M du/dtau = r.
@@ -1234,7 +1328,7 @@ class Simulation final : public SimulationBase {
       p.mu[X] = p.N[X] = p.dp_dn[X] = 0.0;
       if constexpr (Charged) {
         p.mu[X] = P.chemical_potential[X * n + a];
-        p.N[X] = L.specific_charge(y, X)[a];
+        p.N[X] = rest_specific_charge(y, a, X, p.J);
         p.dp_dn[X] = P.pressure_derivative_n[X * n + a];
       }
     }

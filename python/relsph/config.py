@@ -627,7 +627,7 @@ class RegulatorConfig(_Section):
 
 class DiffusionConfig(_Section):
     """Charge diffusion: tau_V D V_X + V_X = sum_Y kappa_XY nabla^mu(mu_Y/T), kappa = (kappa/T^2) T^2,
-    tau_V = tau_coefficient / T (to first order in the fluid velocity; docs/config.md)."""
+    tau_V = tau_coefficient / T (covariant, first order in gradients; docs/config.md)."""
 
     model: Literal["off", "constant"] = "off"
     kappa_over_T2: Union[float, list[list[float]]] = Field(

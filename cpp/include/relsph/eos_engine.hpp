@@ -50,6 +50,10 @@ InversionResult thermo_from_temperature_mu(const ChargedEquationOfState& eos, do
 InversionResult thermo_from_energy_density(const ChargedEquationOfState& eos, double e, const double (&n)[3]);
 InversionResult thermo_from_entropy_density(const ChargedEquationOfState& eos, double s, const double (&n)[3]);
 
+/// p and its first and second derivatives in (T, mu) [1/fm]; the ladder answers with the rung
+/// whose domain holds the point. The Hessian is d(s, n_X)/d(T, mu_Y).
+PressureDerivatives pressure_derivatives(const ChargedEquationOfState& eos, double T, const double (&mu)[3]);
+
 /// Name of the family held ("conformal", "conformal_diagonal", "tanh_conformal", "lattice", "ladder").
 const char* family_name(const ChargedEquationOfState& eos);
 

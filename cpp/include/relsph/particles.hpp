@@ -95,6 +95,7 @@ struct ParticleSet {
   std::vector<std::uint8_t> eos_status;       ///< InversionStatus of the last evaluation
   // Derived, runs with charge diffusion only.
   std::vector<double> alpha_gradient;   ///< 3 D n: grad_hat_k (mu_X/T), [(X D + k) n + a] [1/fm]
+  std::vector<double> relative_current;  ///< 3 D n: W_X^k/sigma*^2, W = V - V^0 u/gamma, [(X D + k) n + a]
   std::vector<double> current_divergence;  ///< 3 n: (div V_X)_a / sigma*_a, pair sums [1/fm^4 per weight]
   std::vector<double> diffusion_rate;   ///< 3 n: dN_X/dtau from diffusion [1/fm]
 
@@ -135,6 +136,7 @@ struct ParticleSet {
     const Index nd = diffusion ? n : 0;
     alpha_gradient.assign(static_cast<std::size_t>(3 * D) * nd, 0.0);
     current_divergence.assign(static_cast<std::size_t>(3) * nd, 0.0);
+    relative_current.assign(static_cast<std::size_t>(3 * D) * nd, 0.0);
     diffusion_rate.assign(static_cast<std::size_t>(3) * nd, 0.0);
   }
 };
