@@ -136,11 +136,7 @@ class GubserIC(_ICBase):
     @field_validator("mu_over_T")
     @classmethod
     def _three(cls, v: list[float]) -> list[float]:
-        if len(v) != 3:
-            raise ValueError(f"must have 3 values (B, S, Q), got {len(v)}")
-        if not all(math.isfinite(x) for x in v):
-            raise ValueError("values must be finite")
-        return [float(x) for x in v]
+        return _three_values(v, "(B, S, Q)")
 
     @classmethod
     def requirement(cls) -> tuple[Optional[int], Optional[str]]:
@@ -459,12 +455,7 @@ class EoSConfig(_Section):
     @field_validator("mu0")
     @classmethod
     def _mu0(cls, v: list[float]) -> list[float]:
-        if len(v) != 3:
-            raise ValueError(f"must have 3 values (mu_B0, mu_S0, mu_Q0), got {len(v)}")
-        for x in v:
-            if not (math.isfinite(x) and x > 0):
-                raise ValueError(f"every value must be > 0, got {_num(x)}")
-        return [float(x) for x in v]
+        return _three_values(v, "(mu_B0, mu_S0, mu_Q0)", positive=True)
 
     @model_validator(mode="after")
     def _cs2(self) -> "EoSConfig":
@@ -1008,6 +999,18 @@ def _num(value: Any) -> str:
             return str(int(value))
         return repr(value)
     return str(value)
+
+
+def _three_values(v: list[float], names: str, positive: bool = False) -> list[float]:
+    """One value per charge, in the order B, S, Q: three finite numbers (> 0 when ``positive``)."""
+    if len(v) != 3:
+        raise ValueError(f"must have 3 values {names}, got {len(v)}")
+    for x in v:
+        if not math.isfinite(x):
+            raise ValueError(f"values must be finite, got {_num(x)}")
+        if positive and not x > 0:
+            raise ValueError(f"every value must be > 0, got {_num(x)}")
+    return [float(x) for x in v]
 
 
 def _got(value: Any) -> str:
