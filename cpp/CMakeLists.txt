@@ -4,6 +4,10 @@ add_library(relsph_core STATIC ${RELSPH_CORE_SOURCES})
 target_include_directories(relsph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(relsph_core PUBLIC Eigen3::Eigen GSL::gsl OpenMP::OpenMP_CXX)
 target_compile_options(relsph_core PRIVATE -Wall -Wextra -Wpedantic)
+# No errno from sqrt (never read) and no floating-point traps (never enabled): lets the pair
+# loops' kernel blocks vectorise (selects instead of branches). Results are unchanged: IEEE
+# arithmetic either way, unlike -ffast-math.
+target_compile_options(relsph_core PRIVATE -fno-math-errno -fno-trapping-math)
 
 # relsph._core: thin pybind11 bindings over relsph_core.
 if(SKBUILD OR RELSPH_BUILD_PYTHON)

@@ -133,6 +133,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("h_eta", &Settings::h_eta)
       .def_readwrite("skin", &Settings::skin)
       .def_readwrite("gradient_correction", &Settings::gradient_correction)
+      .def_readwrite("sort_particles", &Settings::sort_particles)
       .def_readwrite("integrator", &Settings::integrator)
       .def_readwrite("dt", &Settings::dt)
       .def_readwrite("cfl", &Settings::cfl)
@@ -322,6 +323,19 @@ void register_simulation(py::module_& m) {
            "Conserved totals (GeV; per unit eta in (2+1)D Milne).")
       .def("timings", [](const PySimulation& s) { return s.impl->timings(); },
            "Accumulated wall seconds per phase of the equations of motion: (name, seconds) pairs.")
+      .def("memory", [](const PySimulation& s) { return s.impl->memory(); },
+           "Bytes held by the engine per array: (\"group.array\", bytes) pairs (benchmarks/memory.py).")
+      .def("particle_id",
+           [](const PySimulation& s) {
+             const std::vector<relsph::Index> id = s.impl->particle_id();
+             py::array_t<std::int64_t> out(static_cast<py::ssize_t>(id.size()));
+             std::copy(id.begin(), id.end(), out.mutable_data());
+             return out;
+           },
+           "The input index of each particle in engine storage order (the order of Simulation.view); "
+           "the identity unless sph.sort_particles is on. Snapshots are always in input order.")
+      .def("memory_pairs", [](const PySimulation& s) { return s.impl->pairs(); },
+           "Pairs stored in the half neighbour list.")
       .def("view_names", [](const PySimulation& s) { return s.impl->view_names(); })
       .def(
           "view",

@@ -55,7 +55,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
       dims[k] = static_cast<Index>(std::floor((hi[k] - lo[k]) / cell)) + 1;
       total *= static_cast<double>(dims[k]);
     }
-    if (total <= 8.0 * static_cast<double>(n) + 64.0) break;
+    if (total <= 8.0 * static_cast<double>(n) + 64.0 && total < 2147483647.0) break;  // 32-bit cell ids
     cell *= 1.5;
   }
   Index ncell = 1;
@@ -71,7 +71,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
       ck = std::min(std::max<Index>(ck, 0), dims[k] - 1);
       c = c * dims[k] + ck;
     }
-    particle_cell_[i] = c;
+    particle_cell_[i] = static_cast<std::int32_t>(c);
   }
   // Counting sort of particles by cell.
   cell_start_.assign(ncell + 1, 0);
@@ -81,7 +81,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
   {
     std::vector<Index>& fill = cell_fill_;  // kept between builds: no allocation per rebuild
     fill.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (Index i = 0; i < n; ++i) cell_particles_[fill[particle_cell_[i]]++] = i;
+    for (Index i = 0; i < n; ++i) cell_particles_[fill[particle_cell_[i]]++] = static_cast<std::int32_t>(i);
   }
 
   // Coordinates copied in cell order, so the inner loop below reads memory contiguously.
@@ -94,7 +94,15 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
   const bool cylinder = shape == SupportShape::Cylinder;
   const int Dp = cylinder ? D - 1 : D;  // axes inside the radial test
   // Visit the 3^D cells around particle i and call action(j) for each j inside R_list.
-  auto visit = [&](Index i, auto&& action) {
+  // Visit the 3^D cells around particle i and write every j inside R_list to out (room for all
+  // candidates); returns how many. The distances of a run of candidates are computed in one
+  // vectorised loop, and the accepted ones are kept without a branch (the test is true for a
+  // third of the candidates, at random).
+  constexpr int kBlock = 64;
+  const double* srt = sorted_.data();
+  const std::int32_t* cp = cell_particles_.data();
+  auto visit = [&](Index i, Neighbour* out) {
+    Index count = 0;
     double xi[3] = {0, 0, 0};
     for (int k = 0; k < D; ++k) xi[k] = anchor_[k * n + i];
     Index ci[3] = {0, 0, 0};
@@ -108,51 +116,157 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
     const Index lo2 = D > 2 ? std::max<Index>(ci[2] - 1, 0) : 0, hi2 = D > 2 ? std::min<Index>(ci[2] + 1, dims[2] - 1) : 0;
     for (Index c2 = lo2; c2 <= hi2; ++c2)
       for (Index c1 = lo1; c1 <= hi1; ++c1) {
-        // cells c0 = lo0..hi0 of one row are adjacent in cell order: one contiguous range
         const Index row = (c2 * dims[1] + c1) * dims[0];
-        for (Index p = cell_start_[row + lo0]; p < cell_start_[row + hi0 + 1]; ++p) {
-          const Index j = cell_particles_[p];
-          // Half list: only j > i (tested first, it is cheaper than the distance).
-          if (half ? j <= i : j == i) continue;
-          double r2 = 0.0;
-          for (int k = 0; k < Dp; ++k) {
-            const double d = xi[k] - sorted_[k * n + p];
-            r2 += d * d;
+        auto candidates = [&](Index p, Index end) {
+          double r2[kBlock];
+          while (p < end) {
+            const int m = static_cast<int>(std::min<Index>(kBlock, end - p));
+#pragma omp simd
+            for (int t = 0; t < m; ++t) {
+              double s = 0.0;
+              for (int k = 0; k < Dp; ++k) {
+                const double d = xi[k] - srt[k * n + p + t];
+                s += d * d;
+              }
+              if (cylinder) s = std::abs(xi[D - 1] - srt[(D - 1) * n + p + t]) >= R ? R2 : s;
+              r2[t] = s;
+            }
+            for (int t = 0; t < m; ++t) {
+              const Neighbour j = cp[p + t];
+              out[count] = j;
+              count += (r2[t] < R2) & (half || j != i);
+            }
+            p += m;
           }
-          if (r2 >= R2) continue;
-          if (cylinder && std::abs(xi[D - 1] - sorted_[(D - 1) * n + p]) >= R) continue;
-          action(j);
+        };
+        if (!half) {
+          // cells c0 = lo0..hi0 of one row are adjacent in cell order: one contiguous range
+          candidates(cell_start_[row + lo0], cell_start_[row + hi0 + 1]);
+          continue;
+        }
+        // Half list: only j > i. A cell lists its particles in ascending index (counting sort),
+        // so a cell whose last index is <= i is skipped whole and the others start after i.
+        for (Index c0 = lo0; c0 <= hi0; ++c0) {
+          const Index begin = cell_start_[row + c0], end = cell_start_[row + c0 + 1];
+          if (begin == end || cell_particles_[end - 1] <= i) continue;
+          Index p = begin;
+          if (cell_particles_[p] <= i)
+            p = std::upper_bound(cell_particles_.begin() + begin, cell_particles_.begin() + end, i) -
+                cell_particles_.begin();
+          candidates(p, end);
         }
       }
+    return count;
   };
-  // One visit per particle: each thread fills its own contiguous range of particles into a
-  // private buffer, then the buffers are concatenated in order (deterministic CSR).
+  // Room for the list without a reallocation (which would briefly hold the list twice): an
+  // upper bound, every candidate pair of adjacent cells. Reserving does not touch the memory,
+  // so only what the list fills becomes resident.
+  Index max_pop = 0;
+  {
+    std::size_t candidates = 0;
+    for (Index c = 0; c < ncell; ++c) {
+      const Index pop = cell_start_[c + 1] - cell_start_[c];
+      if (pop == 0) continue;
+      max_pop = std::max(max_pop, pop);
+      Index cc[3] = {0, 0, 0}, rest = c;
+      for (int k = 0; k < D; ++k) {
+        cc[k] = rest % dims[k];
+        rest /= dims[k];
+      }
+      Index around = 0;
+      for (Index c2 = std::max<Index>(cc[2] - 1, 0); c2 <= std::min<Index>(cc[2] + 1, dims[2] - 1); ++c2)
+        for (Index c1 = std::max<Index>(cc[1] - 1, 0); c1 <= std::min<Index>(cc[1] + 1, dims[1] - 1); ++c1) {
+          const Index row = (c2 * dims[1] + c1) * dims[0];
+          around += cell_start_[row + std::min<Index>(cc[0] + 1, dims[0] - 1) + 1] -
+                    cell_start_[row + std::max<Index>(cc[0] - 1, 0)];
+        }
+      candidates += static_cast<std::size_t>(pop) * static_cast<std::size_t>(around - 1);
+    }
+    indices_.clear();
+    indices_.reserve(half ? candidates / 2 : candidates);
+  }
+  // One visit per particle: each thread fills its own contiguous range of particles; thread 0
+  // straight into the list, the others into private buffers appended in order afterwards
+  // (deterministic CSR; one thread needs no buffer and no copy).
   std::vector<std::vector<Neighbour>>& buffers = thread_buffers_;
 #pragma omp parallel if (n > kParallelMin)
   {
 #pragma omp single
-    if (buffers.size() != static_cast<std::size_t>(omp_get_num_threads())) buffers.resize(omp_get_num_threads());
+    {
+      if (buffers.size() != static_cast<std::size_t>(omp_get_num_threads())) buffers.resize(omp_get_num_threads());
+      row_buffers_.resize(omp_get_num_threads());
+    }
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const Index lo_i = n * t / nt, hi_i = n * (t + 1) / nt;
-    std::vector<Neighbour>& buf = buffers[t];
-    buf.clear();
+    std::vector<Neighbour>& buf = t == 0 ? indices_ : buffers[t];
+    if (t > 0) buf.clear();
+    std::vector<Neighbour>& row = row_buffers_[t];  // one particle's candidates (kept between builds)
+    const std::size_t most = static_cast<std::size_t>(max_pop) * (D == 1 ? 3 : (D == 2 ? 9 : 27));
+    if (row.size() < most) row.resize(most);
     for (Index i = lo_i; i < hi_i; ++i) {
-      visit(i, [&](Index j) { buf.push_back(static_cast<Neighbour>(j)); });
+      const Index count = visit(i, row.data());
+      buf.insert(buf.end(), row.data(), row.data() + count);
       offsets_[i + 1] = static_cast<Index>(buf.size());
     }
+    if (nt > 1) {
 #pragma omp barrier
 #pragma omp single
-    {
-      Index base = 0;
-      for (int q = 0; q < nt; ++q) {
-        const Index lo_q = n * q / nt, hi_q = n * (q + 1) / nt;
-        for (Index i = lo_q; i < hi_q; ++i) offsets_[i + 1] += base;
-        base += static_cast<Index>(buffers[q].size());
+      {
+        Index base = 0;
+        for (int q = 0; q < nt; ++q) {
+          const Index lo_q = n * q / nt, hi_q = n * (q + 1) / nt;
+          for (Index i = lo_q; i < hi_q; ++i) offsets_[i + 1] += base;
+          base += static_cast<Index>(q == 0 ? indices_.size() : buffers[q].size());
+        }
+        indices_.resize(base);
       }
-      indices_.resize(base);
+      if (t > 0) std::copy(buf.begin(), buf.end(), indices_.begin() + offsets_[lo_i]);
     }
-    std::copy(buf.begin(), buf.end(), indices_.begin() + offsets_[lo_i]);
   }
+}
+
+std::size_t NeighbourList::bytes() const {
+  auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  std::size_t total = indices_.size() * sizeof(Neighbour);  // reserved but untouched: not resident
+  for (const auto& t : thread_buffers_) total += b(t);
+  for (const auto& t : row_buffers_) total += b(t);
+  return total + b(offsets_) + b(anchor_) + b(sorted_) + b(cell_start_) + b(cell_particles_) + b(particle_cell_) +
+         b(cell_fill_);
+}
+
+namespace {
+/// The bits of v spread to every D-th bit of a 64-bit key (v < 2^(64/D)).
+std::uint64_t spread_bits(std::uint64_t v, int D) {
+  std::uint64_t key = 0;
+  const int bits = 64 / D;
+  for (int b = 0; b < bits; ++b) key |= ((v >> b) & 1u) << (b * D);
+  return key;
+}
+}  // namespace
+
+std::vector<std::int32_t> morton_order(int D, const double* const* positions, std::int64_t n, const double* cell) {
+  if (n >= (std::int64_t(1) << 31)) throw Error("particle sort: at most 2^31 - 1 particles");
+  const int bits = 64 / D;
+  const double top = std::ldexp(1.0, bits) - 1.0;
+  double lo[3] = {0, 0, 0};
+  for (int k = 0; k < D; ++k) {
+    lo[k] = std::numeric_limits<double>::infinity();
+    for (std::int64_t i = 0; i < n; ++i) lo[k] = std::min(lo[k], positions[k][i]);
+  }
+  std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(n);
+#pragma omp parallel for if (n > kParallelMin)
+  for (std::int64_t i = 0; i < n; ++i) {
+    std::uint64_t key = 0;
+    for (int k = 0; k < D; ++k) {
+      const double c = std::min(std::max(std::floor((positions[k][i] - lo[k]) / cell[k]), 0.0), top);
+      key |= spread_bits(static_cast<std::uint64_t>(c), D) << k;
+    }
+    keyed[i] = {key, static_cast<std::int32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());  // (key, index): ties in input order
+  std::vector<std::int32_t> order(n);
+  for (std::int64_t e = 0; e < n; ++e) order[e] = keyed[e].second;
+  return order;
 }
 
 bool NeighbourList::needs_rebuild(const double* const* positions) const {

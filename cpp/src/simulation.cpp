@@ -105,6 +105,10 @@ class Simulation final : public SimulationBase {
                         " is not evolved (hydro.charges)");
         }
     particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_);
+    if constexpr (Viscous) {  // relaxation times only of the stresses evolved (cfl_step, snapshots)
+      if (!settings_.shear) std::vector<double>().swap(particles_.tau_pi);
+      if (!settings_.bulk) std::vector<double>().swap(particles_.tau_Pi);
+    }
     const StateLayout& L = particles_.layout;
     double* y = particles_.state.data();
     for (Index a = 0; a < n; ++a) {
@@ -126,27 +130,31 @@ class Simulation final : public SimulationBase {
       // nu_a = J gamma dV: the reference density sigma is then ~1 in the rest frame.
       particles_.weight[a] = Geo::jacobian(tau_) * std::sqrt(1.0 + u2) * cell_volume[a];
     }
+    particle_id_.clear();
+    if (settings_.sort_particles) sort_along_curve(y);
     rebuild_neighbours(y);
-    density_pass(y, tau_);
+    density_pass(y, tau_, integrator_.scratch(particles_.state.size()));
     double* S = L.specific_entropy(y);
+    // From here on a is the engine's index, src the user's (the same without sorting).
     if (ceos_) {
       auto& P = particles_;
       for (Index a = 0; a < n; ++a) {
+        const Index src = user_index(a);
         double c[3] = {0.0, 0.0, 0.0};
         if (charges)
-          for (int X = 0; X < 3; ++X) c[X] = charges[a * 3 + X];
+          for (int X = 0; X < 3; ++X) c[X] = charges[src * 3 + X];
         InversionResult r;
         if (field == "temperature") {
           const double mu[3] = {units::gev_to_inverse_fm(c[0]), units::gev_to_inverse_fm(c[1]), units::gev_to_inverse_fm(c[2])};
-          r = thermo_from_temperature_mu(*ceos_, units::gev_to_inverse_fm(values[a]), mu);
+          r = thermo_from_temperature_mu(*ceos_, units::gev_to_inverse_fm(values[src]), mu);
         } else if (field == "energy_density") {
-          r = thermo_from_energy_density(*ceos_, units::gev_per_fm3_to_internal(values[a]), c);
+          r = thermo_from_energy_density(*ceos_, units::gev_per_fm3_to_internal(values[src]), c);
         } else {
-          r = thermo_from_entropy_density(*ceos_, values[a], c);
+          r = thermo_from_entropy_density(*ceos_, values[src], c);
         }
         if (!usable(r))
-          throw Error("initial state: particle " + std::to_string(a) + ": the " + family_name(*ceos_) +
-                      " EoS has no state for " + field + " " + format_number(values[a]) +
+          throw Error("initial state: particle " + std::to_string(src) + ": the " + family_name(*ceos_) +
+                      " EoS has no state for " + field + " " + format_number(values[src]) +
                       (charges ? " with the given " + charge_field : std::string()) + " (" + to_string(r.status) + ")");
         const double sigma = P.sigma_star[a] / (Geo::jacobian(tau_) * P.gamma[a]);
         S[a] = r.thermo.s / sigma;
@@ -166,10 +174,11 @@ class Simulation final : public SimulationBase {
       std::visit(
           [&](const auto& eos) {
             for (Index a = 0; a < n; ++a) {
+              const double v = values[user_index(a)];
               Thermo th;
-              if (field == "temperature") th = eos.from_temperature(units::gev_to_inverse_fm(values[a]));
-              else if (field == "energy_density") th = eos.from_energy_density(units::gev_per_fm3_to_internal(values[a]));
-              else th = eos.from_entropy_density(values[a]);
+              if (field == "temperature") th = eos.from_temperature(units::gev_to_inverse_fm(v));
+              else if (field == "energy_density") th = eos.from_energy_density(units::gev_per_fm3_to_internal(v));
+              else th = eos.from_entropy_density(v);
               const double sigma = particles_.sigma_star[a] / (Geo::jacobian(tau_) * particles_.gamma[a]);
               S[a] = th.entropy_density / sigma;
             }
@@ -315,6 +324,8 @@ class Simulation final : public SimulationBase {
       out.push_back(std::move(status));
     }
     if constexpr (Viscous) viscous_snapshot(y, out);
+    if (!particle_id_.empty())
+      for (NamedField& f : out) to_user_order(f);
     return out;
   }
 
@@ -380,6 +391,67 @@ class Simulation final : public SimulationBase {
             {"gradients", timings_[3]}, {"update", timings_[4]}};
   }
 
+  std::vector<std::pair<std::string, double>> memory() const override {
+    std::vector<std::pair<std::string, double>> m;
+    auto add = [&](const char* name, const auto& v) {
+      if (v.capacity() > 0) m.emplace_back(name, static_cast<double>(v.capacity() * sizeof(v[0])));
+    };
+    const auto& P = particles_;
+    add("state.state", P.state);
+    m.emplace_back("rk.registers", static_cast<double>(integrator_.bytes()));
+    add("particles.weight", P.weight);
+    add("particles.sigma_star", P.sigma_star);
+    add("particles.dsigma_star", P.dsigma_star);
+    add("particles.gamma", P.gamma);
+    add("particles.energy_density", P.energy_density);
+    add("particles.pressure", P.pressure);
+    add("particles.entropy_density", P.entropy_density);
+    add("particles.temperature", P.temperature);
+    add("particles.sound_speed_squared", P.sound_speed_squared);
+    add("particles.enthalpy_per_sigma", P.enthalpy_per_sigma);
+    add("particles.pressure_over_sigma_star2", P.pressure_over_sigma_star2);
+    add("particles.chemical_potential", P.chemical_potential);
+    add("particles.charge_density", P.charge_density);
+    add("particles.pressure_derivative_e", P.pressure_derivative_e);
+    add("particles.pressure_derivative_n", P.pressure_derivative_n);
+    add("particles.eos_rung", P.eos_rung);
+    add("particles.eos_status", P.eos_status);
+    add("particles.alpha_gradient", P.alpha_gradient);
+    add("particles.current_divergence", P.current_divergence);
+    add("particles.diffusion_rate", P.diffusion_rate);
+    add("particles.velocity_gradient", P.velocity_gradient);
+    add("particles.momentum_flux", P.momentum_flux);
+    add("particles.gradient_correction", P.gradient_correction);
+    add("particles.tau_pi", P.tau_pi);
+    add("particles.tau_Pi", P.tau_Pi);
+    add("particles.expansion_rate", P.expansion_rate);
+    add("particles.shear_rate_squared", P.shear_rate_squared);
+    add("particles.acceleration", P.acceleration);
+    m.emplace_back("neighbours.list", static_cast<double>(neighbours_.list_bytes()));
+    m.emplace_back("neighbours.build_scratch", static_cast<double>(neighbours_.bytes() - neighbours_.list_bytes()));
+    add("pair_buffers.pair_buffers", pair_buffers_);
+    add("freezeout.previous_criterion", previous_criterion_);
+    add("freezeout.previous", previous_);
+    add("freezeout.frozen", frozen_);
+    add("freezeout.dead", dead_);
+    add("freezeout.dead_scratch", dead_scratch_);
+    add("freezeout.crossing_wanted", crossing_wanted_);
+    add("freezeout.crossing_value", crossing_value_);
+    add("freezeout.crossing_gradient", crossing_gradient_);
+    add("freezeout.crossing", crossing_);
+    add("particles.particle_id", particle_id_);
+    add("pair_factors.pair_factors", pair_factors_);
+    add("sources.dP", source_dP_);
+    add("sources.dN", source_dN_);
+    return m;
+  }
+  std::vector<Index> particle_id() const override {
+    std::vector<Index> id(particles_.size());
+    for (Index a = 0; a < particles_.size(); ++a) id[a] = user_index(a);
+    return id;
+  }
+  long pairs() const override { return static_cast<long>(neighbours_.indices().size()); }
+
   std::vector<std::string> view_names() const override {
     std::vector<std::string> names{"position", "u", "specific_entropy", "weight", "sigma_star", "gamma",
                                    "energy_density", "pressure", "entropy_density", "temperature",
@@ -420,6 +492,44 @@ class Simulation final : public SimulationBase {
     if (!initialised_) throw Error("simulation used before initialise()");
   }
 
+  /// The user's index (input and output order) of engine particle a.
+  Index user_index(Index a) const { return particle_id_.empty() ? a : particle_id_[a]; }
+
+  /// sph.sort_particles: reorder the particles just filled in (positions, u, weights) along a
+  /// Morton curve through the neighbour-list cells, so that neighbours are near in memory;
+  /// particle_id_ keeps each one's input index for the inputs still to read and the outputs.
+  void sort_along_curve(double* y) {
+    const Index n = particles_.size();
+    const StateLayout& L = particles_.layout;
+    const double* pos[3];
+    positions_of(y, pos);
+    // cells of the neighbour list's size: a cell's particles end up contiguous, so the pairs of
+    // a particle lie in 3^D short runs of memory
+    double cell[3];
+    for (int k = 0; k < D; ++k) cell[k] = scale_[k] * CubicSpline::support * (1.0 + settings_.skin);
+    particle_id_ = morton_order(D, pos, n, cell);
+    std::vector<double> moved(n);
+    auto permute = [&](double* f) {
+      for (Index e = 0; e < n; ++e) moved[e] = f[particle_id_[e]];
+      std::copy(moved.begin(), moved.end(), f);
+    };
+    for (int k = 0; k < D; ++k) {
+      permute(L.position(y, k));
+      permute(L.u(y, k));
+    }
+    permute(particles_.weight.data());
+  }
+
+  /// Rows of an output field from engine order back to the user's order.
+  void to_user_order(NamedField& f) const {
+    const Index n = particles_.size();
+    const int c = f.columns;
+    std::vector<double> data(f.data.size());
+    for (Index e = 0; e < n; ++e)
+      for (int j = 0; j < c; ++j) data[static_cast<std::size_t>(particle_id_[e]) * c + j] = f.data[static_cast<std::size_t>(e) * c + j];
+    f.data.swap(data);
+  }
+
   void positions_of(const double* y, const double* (&pos)[3]) const {
     for (int k = 0; k < D; ++k) pos[k] = particles_.layout.position(y, k);
   }
@@ -439,6 +549,33 @@ class Simulation final : public SimulationBase {
   /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
   /// result is deterministic for a fixed thread count and needs no atomics.
   static constexpr int kMaxPairFields = 20;
+
+  /// Pairs are evaluated in blocks of a row: the separations are gathered, then the kernel of
+  /// the whole block is computed in one branch-free, vectorised loop (two pairs per sqrt and
+  /// division), then the contributions are added pair by pair.
+  static constexpr int kPairBlock = 32;
+  struct PairBlock {
+    double dx[D][kPairBlock];
+    double W[kPairBlock];
+    double g[Kernel::gradient_factors][kPairBlock];
+    /// dx and grad_a W_ab of pair t of the block.
+    void gradient(int t, double* dx_t, double* grad) const {
+      double gt[Kernel::gradient_factors];
+      for (int k = 0; k < D; ++k) dx_t[k] = dx[k][t];
+      for (int f = 0; f < Kernel::gradient_factors; ++f) gt[f] = g[f][t];
+      Kernel::gradient(dx_t, gt, grad);
+    }
+  };
+  /// The kernel of the pairs (a, neighbours[0..m)) into block; every pass computes the same
+  /// values for a pair, bit for bit (the same operations on the same dx).
+  void kernel_block(const double* const* pos, const double* xa, const NeighbourList::Neighbour* neighbours, int m,
+                    PairBlock& block) const {
+    for (int t = 0; t < m; ++t) {
+      const Index b = neighbours[t];
+      for (int k = 0; k < D; ++k) block.dx[k][t] = xa[k] - pos[k][b];
+    }
+    kernel_.factors_block(m, block.dx, block.W, block.g);
+  }
   template <class Body>
   void symmetric_pass(int fields, double* const* out, Body&& body) {
     const Index n = particles_.size();
@@ -484,13 +621,13 @@ class Simulation final : public SimulationBase {
     } resume{skip_dead_, skip_dead_};
     skip_dead_ = false;
     if constexpr (Viscous) {
-      scratch_rates_.resize(particles_.state.size());
-      evaluate(tau_, y, scratch_rates_.data());
+      // rates into a register of the integrator: it is free between steps
+      evaluate(tau_, y, integrator_.scratch(particles_.state.size()));
     } else {
       const double* pos[3];
       positions_of(y, pos);
       if (neighbours_.needs_rebuild(pos)) rebuild_neighbours(y);
-      density_pass(y, tau_);
+      density_pass(y, tau_, integrator_.scratch(particles_.state.size()));
       thermo_pass(y, tau_);
     }
     refreshed_steps_ = steps_;
@@ -501,7 +638,9 @@ class Simulation final : public SimulationBase {
   /// gamma, sigma*_a = sum_b nu_b W_ab and its exact time derivative (pair pass 1); viscous
   /// runs also the velocity gradients grad_hat_j u^i = (1/sigma*_a) sum_b nu_b (u_b - u_a)^i
   /// grad_hat_j W_ab (§5.3, n = -1: exact for uniform flow).
-  void density_pass(const double* y, double tau) {
+  /// rates: a state-sized buffer whose position block receives the coordinate velocities
+  /// (the update pass of an evaluation then writes the same values there as dx/dtau).
+  void density_pass(const double* y, double tau, double* rates) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* pos[3];
@@ -523,10 +662,9 @@ class Simulation final : public SimulationBase {
     const double w0 = kernel_.self_value();
     double* sig = particles_.sigma_star.data();
     double* dsig = particles_.dsigma_star.data();
-    pair_factors_.resize(idx.size() * Kernel::gradient_factors);
-    double* factors = pair_factors_.data();
     // Coordinate velocity dx^k/dtau: u_hat^k/gamma, and u_hat^eta/(tau gamma) along eta.
-    double* vel = particles_.coordinate_velocity.data();
+    double* vel = particles_.layout.position(rates, 0);
+    coordinate_velocity_ = vel;
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a)
       for (int k = 0; k < D; ++k) vel[k * n + a] = (k == kEta ? uh[k][a] / tau : uh[k][a]) / gamma[a];
@@ -539,6 +677,7 @@ class Simulation final : public SimulationBase {
     if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
       particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
+    if constexpr (!Viscous) pair_factors_.resize(idx.size() * Kernel::gradient_factors);
     double* out[kMaxPairFields];
     out[0] = sig;
     out[1] = dsig;
@@ -562,41 +701,51 @@ class Simulation final : public SimulationBase {
         double sum = nua * w0, dsum = 0.0;
         double du[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
-        for (Index p = off[a]; p < off[a + 1]; ++p) {
-          const Index b = idx[p];
-          double dx[D], g[Kernel::gradient_factors], grad[D], W;
-          for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-          kernel_.factors(dx, W, g);
-          // Store the gradient factors once; every later pass of this state uses the same
-          // values, which keeps the pair antisymmetry that exact conservation rests on.
-          double* gf = factors + p * Kernel::gradient_factors;
-          for (int k = 0; k < Kernel::gradient_factors; ++k) gf[k] = g[k];
-          if (W == 0.0) continue;
-          Kernel::gradient(dx, gf, grad);
-          // grad_b W_ba = -grad: (v_b - v_a).grad_b W_ba = (v_a - v_b).grad
-          const double nub = nu[b];
-          sum += nub * W;
-          as[b] += nua * W;
-          double vg = 0.0;
-          for (int k = 0; k < D; ++k) vg += (va[k] - vel[k * n + b]) * grad[k];
-          dsum += nub * vg;
-          ads[b] += nua * vg;
-          if constexpr (Viscous) {
-            for (int i = 0; i < D; ++i) {
-              const double dui = uh[i][b] - ua[i];
-              const double d = nub * dui, e = nua * dui;
-              for (int j = 0; j < D; ++j) {
-                du[i][j] += d * grad[j];
-                acc[2 + i * D + j][b] += e * grad[j];
-              }
-            }
-            if (correct) {
-              // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
+        PairBlock block;
+        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
+          const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
+          kernel_block(pos, xa, idx.data() + p0, m, block);
+          if constexpr (!Viscous)
+            for (int t = 0; t < m; ++t)
+              for (int f = 0; f < Kernel::gradient_factors; ++f)
+                pair_factors_[(p0 + t) * Kernel::gradient_factors + f] = block.g[f][t];
+          for (int t = 0; t < m; ++t) {
+            const Index b = idx[p0 + t];
+            const double W = block.W[t];
+            // Viscous runs do not store the gradient factors: their later pair passes recompute
+            // them from the same dx, bit for bit (kernel_block), which keeps the pair
+            // antisymmetry that exact conservation rests on, at no memory cost. Ideal runs keep
+            // them (pair_factors_): their force pass is then a third cheaper. (Stored as float
+            // they would turn round-off motions of the particles into 1e-8 jumps of the forces,
+            // which break the symmetries of symmetric flows.)
+            if (W == 0.0) continue;
+            double dx[D], grad[D];
+            block.gradient(t, dx, grad);
+            // grad_b W_ba = -grad: (v_b - v_a).grad_b W_ba = (v_a - v_b).grad
+            const double nub = nu[b];
+            sum += nub * W;
+            as[b] += nua * W;
+            double vg = 0.0;
+            for (int k = 0; k < D; ++k) vg += (va[k] - vel[k * n + b]) * grad[k];
+            dsum += nub * vg;
+            ads[b] += nua * vg;
+            if constexpr (Viscous) {
               for (int i = 0; i < D; ++i) {
-                const double d = -nub * dx[i], e = -nua * dx[i];
+                const double dui = uh[i][b] - ua[i];
+                const double d = nub * dui, e = nua * dui;
                 for (int j = 0; j < D; ++j) {
-                  dl[i][j] += d * grad[j];
-                  acc[2 + D * D + i * D + j][b] += e * grad[j];
+                  du[i][j] += d * grad[j];
+                  acc[2 + i * D + j][b] += e * grad[j];
+                }
+              }
+              if (correct) {
+                // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
+                for (int i = 0; i < D; ++i) {
+                  const double d = -nub * dx[i], e = -nua * dx[i];
+                  for (int j = 0; j < D; ++j) {
+                    dl[i][j] += d * grad[j];
+                    acc[2 + D * D + i * D + j][b] += e * grad[j];
+                  }
                 }
               }
             }
@@ -665,8 +814,10 @@ class Simulation final : public SimulationBase {
             P.entropy_density[a] = th.entropy_density;
             P.temperature[a] = th.temperature;
             P.sound_speed_squared[a] = th.sound_speed_squared;
-            P.enthalpy_per_sigma[a] = (th.energy_density + th.pressure) / sigma;
-            P.pressure_over_sigma_star2[a] = th.pressure / (P.sigma_star[a] * P.sigma_star[a]);
+            if constexpr (!Viscous) {
+              P.enthalpy_per_sigma[a] = (th.energy_density + th.pressure) / sigma;
+              P.pressure_over_sigma_star2[a] = th.pressure / (P.sigma_star[a] * P.sigma_star[a]);
+            }
           }
         },
         eos_);
@@ -676,8 +827,8 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a) {
         if (is_dead(a)) continue;
         const TransportCoefficients tc = coefficients(a);
-        P.tau_pi[a] = tc.tau_pi;
-        P.tau_Pi[a] = tc.tau_Pi;
+        if (settings_.shear) P.tau_pi[a] = tc.tau_pi;
+        if (settings_.bulk) P.tau_Pi[a] = tc.tau_Pi;
         double u[4], p5[kShear], pi[4][4] = {};
         tetrad_velocity(y, a, u);
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
@@ -732,18 +883,19 @@ class Simulation final : public SimulationBase {
       }
       const Index first = evaluate_thermo_block(*ceos_, b, lo, hi);
       if (first >= 0) bad = std::min(bad, first);
-      for (Index a = lo; a < hi; ++a) {
-        const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
-        P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
-        P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
-      }
+      if constexpr (!Viscous)
+        for (Index a = lo; a < hi; ++a) {
+          const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+          P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
+          P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
+        }
     }
     if (bad < n) {
       std::string densities = "s = " + format_number(P.entropy_density[bad]) + " 1/fm^3";
       if constexpr (Charged)
         for (int X = 0; X < 3; ++X)
           densities += std::string(", n_") + kChargeNames[X] + " = " + format_number(P.charge_density[X * n + bad]);
-      throw Error("EoS inversion failed for particle " + std::to_string(bad) + " at tau = " + format_number(tau) +
+      throw Error("EoS inversion failed for particle " + std::to_string(user_index(bad)) + " at tau = " + format_number(tau) +
                   " fm/c after step " + std::to_string(steps_) + " (" + densities + ", " + family_name(*ceos_) +
                   " EoS: " + to_string(static_cast<InversionStatus>(P.eos_status[bad])) + ")");
     }
@@ -758,12 +910,14 @@ class Simulation final : public SimulationBase {
       if (neighbours_.needs_rebuild(pos)) rebuild_neighbours(y);
     }
     const double t1 = omp_get_wtime();
-    density_pass(y, tau);
+    density_pass(y, tau, dydt);
     const double t2 = omp_get_wtime();
     thermo_pass(y, tau);
     const double t3 = omp_get_wtime();
-    if constexpr (Viscous) stress_divergence_pass(y, tau);
-    else pressure_gradient_pass(y);
+    // The force pass writes (div of the momentum flux)/sigma* into the velocity rates of dydt,
+    // which the update pass then reads and overwrites particle by particle (no extra array).
+    if constexpr (Viscous) stress_divergence_pass(y, tau, dydt);
+    else pressure_gradient_pass(y, dydt);
     if (sources_) source_pass(tau, y, dydt);
     if constexpr (Charged)
       if (diffusion_) diffusion_pass(tau, y, dydt);
@@ -928,7 +1082,6 @@ class Simulation final : public SimulationBase {
     const auto& off = neighbours_.offsets();
     const auto& idx = neighbours_.indices();
     const double* nu = P.weight.data();
-    const double* factors = pair_factors_.data();
     const double inv_tau = 1.0 / tau;
     const double* mu = P.chemical_potential.data();
     const double* T = P.temperature.data();
@@ -945,7 +1098,7 @@ class Simulation final : public SimulationBase {
             const Index b = idx[p];
             double dx[D], grad[D];
             for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-            Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
+            kernel_.gradient_at(dx, grad);
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
               const double d = mu[X * n + b] / T[b] - alpha_a[X];
@@ -994,7 +1147,7 @@ class Simulation final : public SimulationBase {
             const Index b = idx[p];
             double dx[D], grad[D];
             for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-            Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
+            kernel_.gradient_at(dx, grad);
             if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
             const double ib = 1.0 / (sig[b] * sig[b]);
             for (int X = 0; X < 3; ++X) {
@@ -1061,7 +1214,7 @@ class Simulation final : public SimulationBase {
       for (int k = 0; k < D; ++k) {
         u[k] = uh[k][a];
         // F_k = -J grad_hat_k P / sigma*; along eta grad_hat = (1/tau) d_eta.
-        const double G = P.pressure_gradient[k * n + a];
+        const double G = du[k][a];  // the force pass's result, overwritten below
         double force = k == kEta ? -G : -J * G;
         if (sources_) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
         r[k] = force / w - cs2 * u[k] * expansion;
@@ -1089,7 +1242,7 @@ class Simulation final : public SimulationBase {
 
   /// (grad P)_a / sigma*_a = sum_b nu_b (P_a/sigma*_a^2 + P_b/sigma*_b^2) grad_a W_ab (pair pass 2,
   /// with the kernel gradients stored by the density pass of the same state).
-  void pressure_gradient_pass(const double* y) {
+  void pressure_gradient_pass(const double* y, double* dydt) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* pos[3];
@@ -1098,8 +1251,8 @@ class Simulation final : public SimulationBase {
     const auto& idx = neighbours_.indices();
     const double* nu = particles_.weight.data();
     const double* q = particles_.pressure_over_sigma_star2.data();
-    double* G = particles_.pressure_gradient.data();
     const double* factors = pair_factors_.data();
+    double* G = L.u(dydt, 0);
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
@@ -1115,7 +1268,7 @@ class Simulation final : public SimulationBase {
           const Index b = idx[p];
           double dx[D], grad[D];
           for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-          Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
+          Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);  // stored by the density pass
           const double qq = qa + q[b];
           const double c = nu[b] * qq, cb = nua * qq;
           for (int k = 0; k < D; ++k) {
@@ -1130,7 +1283,7 @@ class Simulation final : public SimulationBase {
 
   /// (grad_hat_j Sigma^{ji})_a / sigma*_a = sum_b nu_b sum_j (Z_a^{ji} + Z_b^{ji}) grad_hat_j W_ab
   /// (pair antisymmetric: momentum conserved by the pair sums), stored in pressure_gradient.
-  void stress_divergence_pass(const double* y, double tau) {
+  void stress_divergence_pass(const double* y, double tau, double* dydt) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* pos[3];
@@ -1139,8 +1292,7 @@ class Simulation final : public SimulationBase {
     const auto& idx = neighbours_.indices();
     const double* nu = particles_.weight.data();
     const double* Z = particles_.momentum_flux.data();
-    double* G = particles_.pressure_gradient.data();
-    const double* factors = pair_factors_.data();
+    double* G = L.u(dydt, 0);
     const double inv_tau = 1.0 / tau;
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
@@ -1154,19 +1306,23 @@ class Simulation final : public SimulationBase {
         }
         for (int m = 0; m < D * D; ++m) Za[m] = Z[m * n + a];
         const double nua = nu[a];
-        for (Index p = off[a]; p < off[a + 1]; ++p) {
-          const Index b = idx[p];
-          double dx[D], grad[D];
-          for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-          Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);
-          if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
-          double f[D] = {};  // sum_j (Z_a + Z_b)^{ji} grad_j
-          for (int j = 0; j < D; ++j)
-            for (int i = 0; i < D; ++i) f[i] += grad[j] * (Za[j * D + i] + Z[(j * D + i) * n + b]);
-          const double nub = nu[b];
-          for (int i = 0; i < D; ++i) {
-            sum[i] += nub * f[i];
-            acc[i][b] -= nua * f[i];
+        PairBlock block;
+        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
+          const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
+          kernel_block(pos, xa, idx.data() + p0, m, block);
+          for (int t = 0; t < m; ++t) {
+            const Index b = idx[p0 + t];
+            double dx[D], grad[D];
+            block.gradient(t, dx, grad);
+            if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
+            double f[D] = {};  // sum_j (Z_a + Z_b)^{ji} grad_j
+            for (int j = 0; j < D; ++j)
+              for (int i = 0; i < D; ++i) f[i] += grad[j] * (Za[j * D + i] + Z[(j * D + i) * n + b]);
+            const double nub = nu[b];
+            for (int i = 0; i < D; ++i) {
+              sum[i] += nub * f[i];
+              acc[i][b] -= nua * f[i];
+            }
           }
         }
         for (int k = 0; k < D; ++k) acc[k][a] += sum[k];
@@ -1257,7 +1413,7 @@ class Simulation final : public SimulationBase {
       viscous::momentum(p, Q);
       for (int k = 0; k < D; ++k) {
         const int t = axes_[k];
-        force[t - 1] = -J * P.pressure_gradient[k * n + a];
+        force[t - 1] = -J * L.u(dydt, k)[a];  // the force pass's result (overwritten below)
         if (Coords::is_milne && t == 3) force[2] -= Q[2] / tau;  // -T^{03}/sigma* (geometry)
         if (sources_) force[t - 1] += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
       }
@@ -1300,18 +1456,20 @@ class Simulation final : public SimulationBase {
     // Output layout: 00 01 02 03 11 12 13 22 23 33 -> evolved 11 12 13 22 23 = columns 4 5 6 7 8.
     for (Index a = 0; a < n; ++a) {
       for (int q = 0; q < kShear; ++q) {
-        const double v = (shear_stress && settings_.shear) ? shear_stress[a * 10 + 4 + q] : 0.0;
-        if (!std::isfinite(v)) throw Error("initial shear stress of particle " + std::to_string(a) + " is not finite");
+        const double v = (shear_stress && settings_.shear) ? shear_stress[user_index(a) * 10 + 4 + q] : 0.0;
+        if (!std::isfinite(v))
+          throw Error("initial shear stress of particle " + std::to_string(user_index(a)) + " is not finite");
         L.shear(y, q)[a] = units::gev_per_fm3_to_internal(v);
       }
-      const double Pi = (bulk_pressure && settings_.bulk) ? bulk_pressure[a] : 0.0;
-      if (!std::isfinite(Pi)) throw Error("initial bulk pressure of particle " + std::to_string(a) + " is not finite");
+      const double Pi = (bulk_pressure && settings_.bulk) ? bulk_pressure[user_index(a)] : 0.0;
+      if (!std::isfinite(Pi))
+        throw Error("initial bulk pressure of particle " + std::to_string(user_index(a)) + " is not finite");
       L.bulk(y)[a] = units::gev_per_fm3_to_internal(Pi);
     }
     if (!navier_stokes) return;
-    std::vector<double> rates(particles_.state.size());
+    double* rates = integrator_.scratch(particles_.state.size());  // free before the first step
     for (int iteration = 0; iteration < 6; ++iteration) {
-      evaluate(tau_, y, rates.data());
+      evaluate(tau_, y, rates);
       std::vector<double> next(static_cast<std::size_t>((kShear + 1) * n));
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
@@ -1457,14 +1615,25 @@ class Simulation final : public SimulationBase {
   /// per missing half-space at a free edge).
   static constexpr double kMinCorrectionDeterminant = 0.7;
 
+  /// The record of particle a at this check, kept for the next: the criterion in double (the
+  /// crossing fraction divides by its change over a step), the interpolated values in float
+  /// (their rounding, 1e-7, is far below the interpolation error across a step).
+  void store_record(Index a, const double* rec) {
+    previous_criterion_[a] = rec[0];
+    for (int m = 1; m < kRecord; ++m) previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1] = static_cast<float>(rec[m]);
+  }
+
   void start_freezeout(const double* y) {
     const Index n = particles_.size();
-    previous_.assign(static_cast<std::size_t>(kRecord) * n, 0.0);
+    previous_criterion_.assign(n, 0.0);
+    previous_.assign(static_cast<std::size_t>(kRecord - 1) * n, 0.0f);
+    double rec[kRecord];
     frozen_.assign(n, 0);
     for (Index a = 0; a < n; ++a) {
-      current_record(y, a, &previous_[a * kRecord]);
+      current_record(y, a, rec);
+      store_record(a, rec);
       // Already below the threshold at the start: never crosses, contributes no element.
-      if (previous_[a * kRecord] <= criterion_.value) frozen_[a] = 1;
+      if (rec[0] <= criterion_.value) frozen_[a] = 1;
     }
     previous_tau_ = tau_;
     detected_step_ = steps_;
@@ -1489,7 +1658,7 @@ class Simulation final : public SimulationBase {
       if (frozen_[a]) continue;
       current_record(y, a, now);
       if (now[0] > Xf) {
-        std::copy(now, now + kRecord, &previous_[a * kRecord]);
+        store_record(a, now);
         continue;
       }
       crossing.push_back(a);
@@ -1519,7 +1688,7 @@ class Simulation final : public SimulationBase {
         if (!wanted[a] && !wanted[b]) continue;
         double dx[D], g[D];
         for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-        Kernel::gradient(dx, &pair_factors_[p * Kernel::gradient_factors], g);
+        kernel_.gradient_at(dx, g);
         const double dX = Xc[b] - Xc[a];
         if (wanted[a])
           for (int k = 0; k < D; ++k) gradX[k * n + a] += P.weight[b] * dX * g[k];
@@ -1527,10 +1696,14 @@ class Simulation final : public SimulationBase {
           for (int k = 0; k < D; ++k) gradX[k * n + b] += P.weight[a] * dX * g[k];
       }
     }
-    // 3. One element per crossing particle, in particle order.
+    // 3. One element per crossing particle, in the user's particle order.
+    if (!particle_id_.empty())
+      std::sort(crossing.begin(), crossing.end(), [&](Index p, Index q) { return particle_id_[p] < particle_id_[q]; });
     for (const Index a : crossing) {
       current_record(y, a, now);
-      double* before = &previous_[a * kRecord];
+      double before[kRecord];
+      before[0] = previous_criterion_[a];
+      for (int m = 1; m < kRecord; ++m) before[m] = previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1];
       const double X0 = before[0], X1 = now[0];
       frozen_[a] = 1;
       const double f = X0 > X1 ? (X0 - Xf) / (X0 - X1) : 1.0;  // fraction of the step
@@ -1550,7 +1723,7 @@ class Simulation final : public SimulationBase {
       double advection = 0.0;
       for (int k = 0; k < D; ++k) {
         grad[k] /= P.sigma_star[a];
-        advection += P.coordinate_velocity[k * n + a] * grad[k];
+        advection += coordinate_velocity_[k * n + a] * grad[k];
       }
       // Lagrangian rate over the step (< 0: the particle cooled through X_f) and the Eulerian
       // time derivative d_tau X = rate - v^i d_i X.
@@ -1661,7 +1834,7 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a)
         if (!(S[a] > 0.0)) worst = std::min(worst, a);
       if (worst == n) return;
-      throw Error("non-positive entropy of particle " + std::to_string(worst) + " at tau = " + format_number(tau_) +
+      throw Error("non-positive entropy of particle " + std::to_string(user_index(worst)) + " at tau = " + format_number(tau_) +
                   " fm/c after step " + std::to_string(steps_) +
                   " (viscous stresses far beyond the pressure there; the regulator "
                   "hydro.regulator.max_inverse_reynolds bounds them)");
@@ -1675,7 +1848,7 @@ class Simulation final : public SimulationBase {
                        : block < 2 * D + 1 + nc ? "specific charge or diffusion current"
                        : block == 2 * D + 1 + nc ? "bulk pressure"
                                                  : "shear stress";
-    throw Error(std::string("non-finite ") + what + " of particle " + std::to_string(a) + " at tau = " +
+    throw Error(std::string("non-finite ") + what + " of particle " + std::to_string(user_index(a)) + " at tau = " +
                 format_number(tau_) + " fm/c after step " + std::to_string(steps_) +
                 " (dt = " + format_number(last_dt_) + " fm/c)");
   }
@@ -1694,13 +1867,18 @@ class Simulation final : public SimulationBase {
   DiffusionSettings diffusion_settings_;
   TransportSettings transport_;
   Kernel kernel_;
-  std::vector<double> pair_factors_;  ///< kernel-gradient factors per half-list pair, from the density pass
+  /// dx^k/dtau (D n) of the last density pass: the position block of the rates buffer it was
+  /// given, valid until the next evaluation (detect_crossings reads it right after one).
+  const double* coordinate_velocity_ = nullptr;
+  /// Ideal runs: the kernel-gradient factors of every half-list pair, from the density pass, for
+  /// the force pass of the same state (viscous runs recompute them instead, see density_pass).
+  std::vector<double> pair_factors_;
+  std::vector<std::int32_t> particle_id_;  ///< sph.sort_particles: user index of each engine particle
   std::vector<double> pair_buffers_;  ///< per-thread accumulators of the symmetric pair passes (> 1 thread)
   RungeKutta integrator_;
   FreezeoutCriterion criterion_;
   NeighbourList neighbours_;
   ParticleSet particles_;
-  std::vector<double> scratch_rates_;
   double scale_[3] = {1, 1, 1};
   int axes_[D];
   double timings_[5] = {0, 0, 0, 0, 0};  ///< wall seconds: neighbours, density, EoS, gradients, update
@@ -1708,7 +1886,8 @@ class Simulation final : public SimulationBase {
   double last_dt_ = 0.0;
   long steps_ = 0;
   long regulated_ = 0;
-  std::vector<double> previous_;        ///< kRecord values per particle at the previous check
+  std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
+  std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)
   std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)
   std::vector<SurfaceElement> elements_;
   std::vector<Index> crossing_;                 ///< scratch of detect_crossings

@@ -143,6 +143,8 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
         s.h_eta = float(cfg.sph.h_eta)
     s.skin = float(cfg.sph.skin)
     _set(s, "gradient_correction", bool(cfg.sph.gradient_correction))
+    if cfg.sph.sort_particles:
+        _set(s, "sort_particles", True)
     s.integrator = cfg.time.integrator
     s.dt = float(cfg.time.dt) if cfg.time.dt is not None else 0.0
     s.cfl = float(cfg.time.cfl)

@@ -2,6 +2,10 @@
 /// Explicit Runge-Kutta time stepping on a flat state vector. Knows no physics: the caller
 /// supplies rhs(t, y, dydt) and, after the first stage has been evaluated at (t, y), a
 /// choose_dt(t) that may read what that evaluation computed (signal speeds for the CFL step).
+///
+/// Low storage: the stages are formed in place in y (rhs always sees the caller's vector), and
+/// only the registers the method needs are kept: rk2 two (k0, k), rk3 two (y0, k), rk4 three
+/// (y0, the weighted sum of the rates, k). The results equal the Butcher forms to round-off.
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -20,9 +24,9 @@ inline RKMethod parse_rk_method(const std::string& name) {
   throw Error("time.integrator must be one of rk2, rk3, rk4, got '" + name + "'");
 }
 
-/// Butcher tableaux:
-///   rk2: Heun's method = SSP-RK2 (Shu & Osher 1988);
-///   rk3: SSP-RK3 (Shu & Osher 1988, Gottlieb & Shu 1998), c = (0, 1, 1/2);
+/// The methods:
+///   rk2: Heun's method = SSP-RK2 (Shu & Osher 1988): y1 = y + dt k0, y' = y1 + dt/2 (k1 - k0);
+///   rk3: SSP-RK3 in Shu-Osher form (Shu & Osher 1988, Gottlieb & Shu 1998), c = (0, 1, 1/2);
 ///   rk4: the classical fourth-order method.
 class RungeKutta {
  public:
@@ -31,62 +35,99 @@ class RungeKutta {
   RKMethod method() const { return method_; }
   int stages() const { return method_ == RKMethod::RK2 ? 2 : (method_ == RKMethod::RK3 ? 3 : 4); }
   int order() const { return stages(); }
+  /// Registers of n values the method keeps besides y.
+  int registers() const { return method_ == RKMethod::RK4 ? 3 : 2; }
 
-  /// Advances y from t by one step and returns the dt taken. Stage buffers are sized once and
-  /// reused, so the time loop does not allocate.
+  /// Sizes the registers for states of n values (done by step() too).
+  void reserve(std::size_t n) {
+    if (registers_.size() != static_cast<std::size_t>(registers()) || registers_[0].size() != n) {
+      registers_.resize(registers());
+      for (auto& r : registers_) r.assign(n, 0.0);  // one by one: no temporary copy at the peak
+    }
+  }
+  /// A register of n values the caller may use between steps (its content is not kept).
+  double* scratch(std::size_t n) {
+    reserve(n);
+    return registers_.back().data();
+  }
+  /// Bytes held by the registers.
+  std::size_t bytes() const {
+    std::size_t b = 0;
+    for (const auto& r : registers_) b += r.capacity() * sizeof(double);
+    return b;
+  }
+
+  /// Advances y from t by one step and returns the dt taken. If an evaluation throws, y holds
+  /// the stage it was evaluated at. The registers are sized once and reused (no allocation in
+  /// the time loop).
   template <class Rhs, class ChooseDt>
   double step(double t, std::vector<double>& y, Rhs&& rhs, ChooseDt&& choose_dt) {
     const std::size_t n = y.size();
-    const int s = stages();
-    if (k_.size() != static_cast<std::size_t>(s) || (s > 0 && k_[0].size() != n)) {
-      k_.assign(s, std::vector<double>(n));
-      stage_.assign(n, 0.0);
-    }
-    rhs(t, y.data(), k_[0].data());
-    const double dt = choose_dt(t);
-    // a[i][j] (lower triangular), b, c for each method.
-    static constexpr double a2[4][4] = {{0}, {1.0}, {0}, {0}};
-    static constexpr double a3[4][4] = {{0}, {1.0}, {0.25, 0.25}, {0}};
-    static constexpr double a4[4][4] = {{0}, {0.5}, {0.0, 0.5}, {0.0, 0.0, 1.0}};
-    static constexpr double b2[4] = {0.5, 0.5}, c2[4] = {0.0, 1.0};
-    static constexpr double b3[4] = {1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0}, c3[4] = {0.0, 1.0, 0.5};
-    static constexpr double b4[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0}, c4[4] = {0.0, 0.5, 0.5, 1.0};
-    const double(*a)[4] = method_ == RKMethod::RK2 ? a2 : (method_ == RKMethod::RK3 ? a3 : a4);
-    const double* b = method_ == RKMethod::RK2 ? b2 : (method_ == RKMethod::RK3 ? b3 : b4);
-    const double* c = method_ == RKMethod::RK2 ? c2 : (method_ == RKMethod::RK3 ? c3 : c4);
-
-    double* ys = stage_.data();
-    const double* y0 = y.data();
-    for (int i = 1; i < s; ++i) {
-      const double a0 = dt * a[i][0], a1 = dt * a[i][1], a2i = dt * a[i][2];
-      const double *k0 = k_[0].data(), *k1 = k_[1].data(), *k2 = s > 2 ? k_[2].data() : nullptr;
-      const long long nn = static_cast<long long>(n);
-      if (i == 1) {
-#pragma omp parallel for simd if (nn > 8 * kParallelMin)
-        for (long long q = 0; q < nn; ++q) ys[q] = y0[q] + a0 * k0[q];
-      } else if (i == 2) {
-#pragma omp parallel for simd if (nn > 8 * kParallelMin)
-        for (long long q = 0; q < nn; ++q) ys[q] = y0[q] + a0 * k0[q] + a1 * k1[q];
-      } else {
-#pragma omp parallel for simd if (nn > 8 * kParallelMin)
-        for (long long q = 0; q < nn; ++q) ys[q] = y0[q] + a0 * k0[q] + a1 * k1[q] + a2i * k2[q];
-      }
-      rhs(t + c[i] * dt, ys, k_[i].data());
-    }
-    double* yw = y.data();
+    reserve(n);
     const long long nn = static_cast<long long>(n);
-    const double w0 = dt * b[0], w1 = dt * b[1], w2 = dt * b[2], w3 = dt * b[3];
-    const double *k0 = k_[0].data(), *k1 = k_[1].data();
-    const double *k2 = s > 2 ? k_[2].data() : k0, *k3 = s > 3 ? k_[3].data() : k0;
+    double* yw = y.data();
+    double* k = registers_.back().data();  // the rates of the current stage
+    if (method_ == RKMethod::RK2) {
+      double* k0 = registers_[0].data();
+      rhs(t, yw, k0);
+      const double dt = choose_dt(t);
 #pragma omp parallel for simd if (nn > 8 * kParallelMin)
-    for (long long q = 0; q < nn; ++q) yw[q] += w0 * k0[q] + w1 * k1[q] + w2 * k2[q] + w3 * k3[q];
+      for (long long q = 0; q < nn; ++q) yw[q] += dt * k0[q];
+      rhs(t + dt, yw, k);
+      const double h = 0.5 * dt;
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+      for (long long q = 0; q < nn; ++q) yw[q] += h * (k[q] - k0[q]);
+      return dt;
+    }
+    double* y0 = registers_[0].data();
+    rhs(t, yw, k);
+    const double dt = choose_dt(t);
+    if (method_ == RKMethod::RK3) {
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+      for (long long q = 0; q < nn; ++q) {
+        y0[q] = yw[q];
+        yw[q] += dt * k[q];
+      }
+      rhs(t + dt, yw, k);
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+      for (long long q = 0; q < nn; ++q) yw[q] = 0.75 * y0[q] + 0.25 * (yw[q] + dt * k[q]);
+      rhs(t + 0.5 * dt, yw, k);
+      const double third = 1.0 / 3.0, two_thirds = 2.0 / 3.0;
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+      for (long long q = 0; q < nn; ++q) yw[q] = third * y0[q] + two_thirds * (yw[q] + dt * k[q]);
+      return dt;
+    }
+    // rk4: sum = k0 + 2 k1 + 2 k2, the stages y0 + c dt k_{i-1}
+    double* sum = registers_[1].data();
+    const double h = 0.5 * dt;
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+    for (long long q = 0; q < nn; ++q) {
+      y0[q] = yw[q];
+      sum[q] = k[q];
+      yw[q] = y0[q] + h * k[q];
+    }
+    rhs(t + h, yw, k);
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+    for (long long q = 0; q < nn; ++q) {
+      sum[q] += 2.0 * k[q];
+      yw[q] = y0[q] + h * k[q];
+    }
+    rhs(t + h, yw, k);
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+    for (long long q = 0; q < nn; ++q) {
+      sum[q] += 2.0 * k[q];
+      yw[q] = y0[q] + dt * k[q];
+    }
+    rhs(t + dt, yw, k);
+    const double w = dt / 6.0;
+#pragma omp parallel for simd if (nn > 8 * kParallelMin)
+    for (long long q = 0; q < nn; ++q) yw[q] = y0[q] + w * (sum[q] + k[q]);
     return dt;
   }
 
  private:
   RKMethod method_;
-  std::vector<std::vector<double>> k_;
-  std::vector<double> stage_;
+  std::vector<std::vector<double>> registers_;
 };
 
 }  // namespace relsph

@@ -1,5 +1,6 @@
 #pragma once
 /// SPH smoothing kernels: stateless definitions plus a coordinate-aware evaluator.
+#include <algorithm>
 #include <cmath>
 
 #include "relsph/coordinates.hpp"
@@ -33,21 +34,14 @@ struct CubicSpline {
     return value;
   }
 
-  /// f(q) and df/dq together (the pair loops need both).
+  /// f(q) and df/dq together (the pair loops need both). Branch-free: with a = max(2 - q, 0)
+  /// and b = max(1 - q, 0) both pieces are one formula, f = a^3 - 4 b^3, f' = 12 b^2 - 3 a^2
+  /// (q < 1 holds for a fifth of the pairs, at random: a branch on it is mispredicted often).
   static void f_df(double q, double& value, double& slope) {
-    if (q >= 2.0) {
-      value = slope = 0.0;
-      return;
-    }
-    const double a = 2.0 - q;
-    if (q < 1.0) {
-      const double b = 1.0 - q;
-      value = a * a * a - 4.0 * b * b * b;
-      slope = q * (9.0 * q - 12.0);
-    } else {
-      value = a * a * a;
-      slope = -3.0 * a * a;
-    }
+    const double a = q < 2.0 ? 2.0 - q : 0.0, b = q < 1.0 ? 1.0 - q : 0.0;  // selects, not branches
+    const double a2 = a * a, b2 = b * b;
+    value = a2 * a - 4.0 * (b2 * b);
+    slope = 12.0 * b2 - 3.0 * a2;
   }
 
   /// df/dq.
@@ -88,40 +82,42 @@ class KernelEvaluator {
   /// The factors are symmetric under a <-> b (they depend on |dx| only), so a later pair pass
   /// may rebuild the gradient from stored factors and keep exact pair antisymmetry.
   /// Returns false (W = factors = 0) outside the support.
+  /// Branch-free (the pair loops evaluate it for blocks of pairs in vectorised loops, see
+  /// factors_block): outside the support f = f' = 0 by themselves, and at q = 0 f' = 0.
   bool factors(const double* dx, double& W, double* g) const {
     constexpr double R = Def::support;
     if constexpr (factorised) {
-      const double qp2 = (dx[0] * dx[0] + dx[1] * dx[1]) * inv_h_ * inv_h_;
-      const double qe = std::abs(dx[2]) * inv_h_eta_;
-      if (qp2 >= R * R || qe >= R) {
-        W = g[0] = g[1] = 0.0;
-        return false;
-      }
-      const double qp = std::sqrt(qp2);
-      double fp, dfp, fe, dfe;
-      Def::f_df(qp, fp, dfp);
-      Def::f_df(qe, fe, dfe);
-      const double wp = norm_perp_ * fp, we = norm_eta_ * fe;
-      W = wp * we;
-      // d W_2D/dx = C_2 f'(q) (1/h) dx/r = C_2 f'(q) dx / (h^2 q)
-      g[0] = qp > 0.0 ? norm_perp_ * dfp * inv_h_ * inv_h_ / qp * we : 0.0;
-      g[1] = norm_eta_ * dfe * inv_h_eta_ * wp;
-      return true;
+      const double rp2 = dx[0] * dx[0] + dx[1] * dx[1];
+      factorised_terms(rp2, dx[2], inv_h_, inv_h_eta_, norm_perp_, norm_eta_, W, g[0], g[1]);
+      return rp2 * inv_h_ * inv_h_ < R * R && std::abs(dx[2]) * inv_h_eta_ < R;
     } else {
       const double inv = eta_only ? inv_h_eta_ : inv_h_;
       double r2 = 0.0;
       for (int k = 0; k < D; ++k) r2 += dx[k] * dx[k];
-      const double q2 = r2 * inv * inv;
-      if (q2 >= R * R) {
-        W = g[0] = 0.0;
-        return false;
+      isotropic_terms(r2, inv, norm_, W, g[0]);
+      return r2 * inv * inv < R * R;
+    }
+  }
+
+  /// factors() for m pairs at once, separations dx[k][t] (t < m <= Block): the same operations
+  /// (so the same values, bit for bit) in one loop the compiler vectorises.
+  template <int Block>
+  void factors_block(int m, const double (&dx)[D][Block], double (&W)[Block],
+                     double (&g)[gradient_factors][Block]) const {
+    if constexpr (factorised) {
+      const double inv = inv_h_, inv_eta = inv_h_eta_, norm_perp = norm_perp_, norm_eta = norm_eta_;
+#pragma omp simd
+      for (int t = 0; t < m; ++t)
+        factorised_terms(dx[0][t] * dx[0][t] + dx[1][t] * dx[1][t], dx[2][t], inv, inv_eta, norm_perp, norm_eta, W[t],
+                         g[0][t], g[1][t]);
+    } else {
+      const double inv = eta_only ? inv_h_eta_ : inv_h_, norm = norm_;
+#pragma omp simd
+      for (int t = 0; t < m; ++t) {
+        double r2 = 0.0;
+        for (int k = 0; k < D; ++k) r2 += dx[k][t] * dx[k][t];
+        isotropic_terms(r2, inv, norm, W[t], g[0][t]);
       }
-      const double q = std::sqrt(q2);
-      double f, df;
-      Def::f_df(q, f, df);
-      W = norm_ * f;
-      g[0] = q > 0.0 ? norm_ * df * inv * inv / q : 0.0;
-      return true;
     }
   }
 
@@ -139,12 +135,45 @@ class KernelEvaluator {
     }
   }
 
+  /// grad_a W_ab recomputed from the separation: bit for bit what factors() and gradient()
+  /// give in the density pass for the same dx (the same operations), so the later pair passes
+  /// need no stored factors and keep the pair antisymmetry and the adjointness of the density
+  /// and force passes exactly.
+  void gradient_at(const double* dx, double* grad) const {
+    double W, g[gradient_factors];
+    factors(dx, W, g);
+    gradient(dx, g, grad);
+  }
+
   /// W and grad_a W_ab; returns false (W = grad = 0) outside the support.
   bool evaluate(const double* dx, double& W, double* grad) const {
     double g[gradient_factors];
     const bool inside = factors(dx, W, g);
     gradient(dx, g, grad);
     return inside;
+  }
+
+  /// W and g of an isotropic kernel at squared distance r2 (g = C f'(q) / (h^2 q)).
+  static void isotropic_terms(double r2, double inv, double norm, double& W, double& g) {
+    const double q = std::sqrt(r2 * inv * inv);
+    double f, df;
+    Def::f_df(q, f, df);
+    W = norm * f;
+    g = norm * df * inv * inv / (q > 0.0 ? q : 1.0);
+  }
+  /// W and the two factors of the factorised (3+1)D Milne kernel.
+  static void factorised_terms(double rp2, double deta, double inv, double inv_eta, double norm_perp,
+                               double norm_eta, double& W, double& g_perp, double& g_eta) {
+    const double qp = std::sqrt(rp2 * inv * inv);
+    const double qe = std::abs(deta) * inv_eta;
+    double fp, dfp, fe, dfe;
+    Def::f_df(qp, fp, dfp);
+    Def::f_df(qe, fe, dfe);
+    const double wp = norm_perp * fp, we = norm_eta * fe;
+    W = wp * we;
+    // d W_2D/dx = C_2 f'(q) (1/h) dx/r = C_2 f'(q) dx / (h^2 q)
+    g_perp = norm_perp * dfp * inv * inv / (qp > 0.0 ? qp : 1.0) * we;
+    g_eta = norm_eta * dfe * inv_eta * wp;
   }
 
   /// W(0): the self contribution to density sums.

@@ -17,6 +17,12 @@ namespace relsph {
 
 enum class SupportShape { Sphere, Cylinder };
 
+/// The order of n particles along a Morton (Z-order) curve through cells of side cell[k] on
+/// axis k: order[e] is the index of the particle to put at position e. Particles close in
+/// space then sit close in memory, which the pair loops' scattered reads of neighbour b profit
+/// from. Ties (one cell) keep the input order, so the result is deterministic.
+std::vector<std::int32_t> morton_order(int D, const double* const* positions, std::int64_t n, const double* cell);
+
 class NeighbourList {
  public:
   using Index = std::int64_t;
@@ -37,6 +43,10 @@ class NeighbourList {
   Index size() const { return n_; }
   bool half() const { return half_; }
   std::int64_t builds() const { return builds_; }
+  /// Bytes held: the list (its filled part) and the build scratch.
+  std::size_t bytes() const;
+  /// Bytes of the CSR list alone (offsets and the filled indices).
+  std::size_t list_bytes() const { return offsets_.capacity() * sizeof(Index) + indices_.size() * sizeof(Neighbour); }
 
  private:
   int D_ = 0;
@@ -46,10 +56,12 @@ class NeighbourList {
   double max_shift_ = 0.0;       ///< allowed scaled displacement before a rebuild
   std::vector<double> anchor_;   ///< scaled positions at the last build (D * n)
   std::vector<std::vector<Neighbour>> thread_buffers_;  ///< reused between builds
+  std::vector<std::vector<Neighbour>> row_buffers_;     ///< per thread: one particle's candidates
   std::vector<double> sorted_;   ///< the same, in cell order (scratch of build())
   std::vector<Index> offsets_;
   std::vector<Neighbour> indices_;
-  std::vector<Index> cell_start_, cell_particles_, particle_cell_, cell_fill_;
+  std::vector<Index> cell_start_, cell_fill_;
+  std::vector<std::int32_t> cell_particles_, particle_cell_;  ///< 32-bit: < 2^31 particles and cells
   std::int64_t builds_ = 0;
 };
 

@@ -81,10 +81,9 @@ struct ParticleSet {
   std::vector<double> entropy_density;   ///< s (rest frame)
   std::vector<double> temperature;       ///< T
   std::vector<double> sound_speed_squared;
+  // Ideal runs only (viscous runs use momentum_flux and the full state instead).
   std::vector<double> enthalpy_per_sigma;  ///< (e + P)/sigma = T S at mu = 0
   std::vector<double> pressure_over_sigma_star2;  ///< P / sigma*^2 (pair-symmetric gradient)
-  std::vector<double> pressure_gradient;  ///< scratch, D n: (div of the momentum flux)_a / sigma*_a
-  std::vector<double> coordinate_velocity;  ///< scratch, D n: dx^k/dtau
 
   // Derived, runs with charges or a charged EoS family only (3 n: [X n + a], order B, S, Q).
   std::vector<double> chemical_potential;  ///< mu_X [1/fm]; also the warm start of the inversion
@@ -114,11 +113,9 @@ struct ParticleSet {
     layout = StateLayout{D, n, viscous, charged, source_globals, diffusion};
     state.assign(layout.size(), 0.0);
     for (auto* f : {&weight, &sigma_star, &dsigma_star, &gamma, &energy_density, &pressure,
-                    &entropy_density, &temperature, &sound_speed_squared, &enthalpy_per_sigma,
-                    &pressure_over_sigma_star2})
+                    &entropy_density, &temperature, &sound_speed_squared})
       f->assign(n, 0.0);
-    pressure_gradient.assign(static_cast<std::size_t>(D) * n, 0.0);
-    coordinate_velocity.assign(static_cast<std::size_t>(D) * n, 0.0);
+    for (auto* f : {&enthalpy_per_sigma, &pressure_over_sigma_star2}) f->assign(viscous ? 0 : n, 0.0);
     const Index nv = viscous ? n : 0;
     velocity_gradient.assign(static_cast<std::size_t>(D * D) * nv, 0.0);
     momentum_flux.assign(static_cast<std::size_t>(D * D) * nv, 0.0);

@@ -30,6 +30,10 @@ struct Settings {
   /// longer the adjoint of the pair-antisymmetric stress divergence, so the total energy of a
   /// viscous run is conserved less well (docs/validation.md). Off by default.
   bool gradient_correction = false;
+  /// Reorder the particles along a Morton curve at initialise (neighbours near in memory).
+  /// Inputs and outputs keep the user's order (snapshots are returned in it); only the engine's
+  /// storage (Simulation.view, particle_id) is in the sorted order.
+  bool sort_particles = false;
   std::string integrator = "rk2";
   double dt = 0.0;      ///< fixed step [fm/c]; 0 = adaptive (CFL)
   double cfl = 0.25;    ///< adaptive dt = cfl min(h, tau h_eta) / max signal speed
@@ -159,6 +163,14 @@ class SimulationBase {
   virtual std::vector<std::string> view_names() const = 0;
   /// Accumulated wall seconds per phase of the right-hand side (profiling aid).
   virtual std::vector<std::pair<std::string, double>> timings() const = 0;
+  /// Bytes held per array (capacity; the neighbour indices: the filled part), named
+  /// "group.array" with group state, rk, particles, neighbours, pair_factors, pair_buffers,
+  /// freezeout, sources, other (benchmarks/memory.py).
+  virtual std::vector<std::pair<std::string, double>> memory() const = 0;
+  /// Pairs in the (half) neighbour list.
+  virtual long pairs() const = 0;
+  /// The user's (input) index of each particle in engine storage order (identity unsorted).
+  virtual std::vector<Index> particle_id() const = 0;
 };
 
 /// Validates the settings and builds the matching Simulation<D, Coords, Viscous, Charged>;

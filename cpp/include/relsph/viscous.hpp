@@ -104,12 +104,19 @@ inline void project(const double (&Delta)[4][4], const double (&X)[4][4], double
   double Dm[4][4];  // Delta^a_c = Delta^{ad} g_dc
   for (int a = 0; a < 4; ++a)
     for (int c = 0; c < 4; ++c) Dm[a][c] = Delta[a][c] * metric[c];
+  // Y = Dm X Dm^T as two matrix products (128 multiplications instead of 256)
+  double XD[4][4];  // (X Dm^T)^{cb}
+  for (int c = 0; c < 4; ++c)
+    for (int b = 0; b < 4; ++b) {
+      double s = 0.0;
+      for (int d = 0; d < 4; ++d) s += X[c][d] * Dm[b][d];
+      XD[c][b] = s;
+    }
   double Y[4][4];
   for (int a = 0; a < 4; ++a)
     for (int b = 0; b < 4; ++b) {
       double s = 0.0;
-      for (int c = 0; c < 4; ++c)
-        for (int d = 0; d < 4; ++d) s += Dm[a][c] * X[c][d] * Dm[b][d];
+      for (int c = 0; c < 4; ++c) s += Dm[a][c] * XD[c][b];
       Y[a][b] = s;
     }
   double trace = 0.0;
@@ -180,11 +187,8 @@ inline void kinematics(const ParticleState& p, const double* acc, Kinematics& k)
 ///       + phi6 Pi pi^{ab} + 2 tau_pi pi_c^{<a} omega^{b>c}
 ///   dS/dtau = (pi:sigma - Pi theta)/(gamma sigma T),  d/dtau = D/gamma along the particle,
 /// with D pi^{ab} = gamma d pi^{ab}/dtau + (u^3/tau)(K pi + pi K^T)^{ab} in Milne (K^0_3 = K^3_0 = 1).
-inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
-  Kinematics k;
-  kinematics(p, acc, k);
-  double pi[4][4] = {};
-  if (p.shear) reconstruct_shear<double>(p.u, p.p5, pi);
+/// rates_from takes the kinematics and the full pi (reconstruct_shear) already computed.
+inline void rates_from(const ParticleState& p, const double (&pi)[4][4], const Kinematics& k, ParticleRates& r) {
   const TransportCoefficients& c = p.tc;
   const double gamma = p.u[0];
   const double sigma_rest = p.sigma_star / (p.J * gamma);
@@ -197,26 +201,35 @@ inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
       for (int b = 0; b < 4; ++b)
         R[a][b] = 2.0 * c.eta * k.sigma[a][b] - c.delta_pipi * pi[a][b] * k.theta +
                   c.lambda_piPi * p.Pi * k.sigma[a][b] + c.phi6 * p.Pi * pi[a][b];
+    // The projection is linear: one projection of the sum of the three products
+    //   -tau_pipi pi sigma + phi7 pi pi + 2 tau_pi pi omega^T.
+    double sum[4][4] = {};
+    bool any = false;
     if (c.tau_pipi != 0.0) {
       product(pi, k.sigma, tmp);
-      project(k.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) R[a][b] -= c.tau_pipi * proj[a][b];
+        for (int b = 0; b < 4; ++b) sum[a][b] -= c.tau_pipi * tmp[a][b];
+      any = true;
     }
     if (c.phi7 != 0.0) {
       product(pi, pi, tmp);
-      project(k.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) R[a][b] += c.phi7 * proj[a][b];
+        for (int b = 0; b < 4; ++b) sum[a][b] += c.phi7 * tmp[a][b];
+      any = true;
     }
     if (p.vorticity) {
       double omegaT[4][4];
       for (int a = 0; a < 4; ++a)
         for (int b = 0; b < 4; ++b) omegaT[a][b] = k.omega[b][a];
       product(pi, omegaT, tmp);
-      project(k.Delta, tmp, proj);
       for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) R[a][b] += 2.0 * c.tau_pi * proj[a][b];
+        for (int b = 0; b < 4; ++b) sum[a][b] += 2.0 * c.tau_pi * tmp[a][b];
+      any = true;
+    }
+    if (any) {
+      project(k.Delta, sum, proj);
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) R[a][b] += proj[a][b];
     }
     double piDu[4];  // pi^{ac} D u_c
     for (int a = 0; a < 4; ++a) {
@@ -244,6 +257,31 @@ inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
     r.dPi = DPi / gamma;
   }
   r.dS = (r.pi_sigma - p.Pi * k.theta) / (gamma * sigma_rest * p.T) + p.source_dS;
+}
+
+inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
+  Kinematics k;
+  kinematics(p, acc, k);
+  double pi[4][4] = {};
+  if (p.shear) reconstruct_shear<double>(p.u, p.p5, pi);
+  rates_from(p, pi, k, r);
+}
+
+/// The kinematics at acceleration a + e_axis from those at a: they are affine in a, and a unit
+/// acceleration along tetrad axis t changes only the time row of grad_hat_a u^b, by
+/// dg^b = (u^t/gamma, delta^b_t), so nabla^a u^b changes by Delta^{a0} dg^b.
+inline void shift_kinematics(const ParticleState& p, const Kinematics& k, int axis, Kinematics& out) {
+  out = k;
+  double dg[4] = {p.u[axis] / p.u[0], 0.0, 0.0, 0.0};
+  dg[axis] = 1.0;
+  out.theta += dg[0];
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) {
+      const double nab_ab = k.Delta[a][0] * dg[b], nab_ba = k.Delta[b][0] * dg[a];
+      out.sigma[a][b] += 0.5 * (nab_ab + nab_ba) - k.Delta[a][b] * dg[0] / 3.0;
+      out.omega[a][b] += 0.5 * (nab_ab - nab_ba);
+    }
+  for (int b = 0; b < 4; ++b) out.Du[b] += p.u[0] * dg[b];
 }
 
 /// Q^i = J T^{0i}/sigma* and its rate along the state's rates (dual numbers).
@@ -288,9 +326,14 @@ template <int D>
 inline void solve(const ParticleState& p, const int (&axes)[D], const double* force, double* acc, ParticleRates& r) {
   // Every rate is affine in the acceleration: evaluate at a = 0 and a = e_k (D + 1 times),
   // read off M and F, and combine the same evaluations for the rates at the solution.
+  // The kinematics and pi are computed once; the unit accelerations shift the kinematics.
   double a0[3] = {0, 0, 0};
+  double pi[4][4] = {};
+  if (p.shear) reconstruct_shear<double>(p.u, p.p5, pi);
+  Kinematics k0, kk[D];
+  kinematics(p, a0, k0);
   ParticleRates r0, rk[D];
-  rates(p, a0, r0);
+  rates_from(p, pi, k0, r0);
   double Q[3], dQ0[3];
   momentum_rate(p, a0, r0, Q, dQ0);
   Eigen::Matrix<double, D, D> M;
@@ -298,7 +341,8 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   for (int col = 0; col < D; ++col) {
     double ak[3] = {0, 0, 0};
     ak[axes[col] - 1] = 1.0;
-    rates(p, ak, rk[col]);
+    shift_kinematics(p, k0, axes[col], kk[col]);
+    rates_from(p, pi, kk[col], rk[col]);
     double dQk[3];
     momentum_rate(p, ak, rk[col], Q, dQk);
     for (int row = 0; row < D; ++row) M(row, col) = dQk[axes[row] - 1] - dQ0[axes[row] - 1];
@@ -318,10 +362,15 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
     r.theta += c * (rk[col].theta - r0.theta);
     r.pi_sigma += c * (rk[col].pi_sigma - r0.pi_sigma);
   }
-  // sigma:sigma is quadratic in a: from the kinematics at the solution.
-  Kinematics k;
-  kinematics(p, acc, k);
-  r.sigma_sq = contract(k.sigma, k.sigma);
+  // sigma:sigma is quadratic in a: from sigma at the solution (affine in a).
+  double sigma[4][4];
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) {
+      double v = k0.sigma[a][b];
+      for (int col = 0; col < D; ++col) v += x(col) * (kk[col].sigma[a][b] - k0.sigma[a][b]);
+      sigma[a][b] = v;
+    }
+  r.sigma_sq = contract(sigma, sigma);
 }
 
 /// Current Q^i (no rates needed).
