@@ -435,6 +435,7 @@ class Simulation final : public SimulationBase {
     add("freezeout.frozen", frozen_);
     add("freezeout.dead", dead_);
     add("freezeout.dead_scratch", dead_scratch_);
+    add("freezeout.skip_row", skip_row_);
     add("freezeout.crossing_wanted", crossing_wanted_);
     add("freezeout.crossing_value", crossing_value_);
     add("freezeout.crossing_gradient", crossing_gradient_);
@@ -687,10 +688,15 @@ class Simulation final : public SimulationBase {
       if (correct)
         for (int m = 0; m < D * D; ++m) out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
     }
+    const std::uint8_t* skip = rows_to_skip();
     symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
       double* as = acc[0];
       double* ads = acc[1];
       for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) {
+          as[a] += nu[a] * w0;  // a dead particle's sums are not read; this keeps sigma* > 0
+          continue;
+        }
         double xa[D], va[D], ua[D];
         for (int k = 0; k < D; ++k) {
           xa[k] = pos[k][a];
@@ -964,6 +970,27 @@ class Simulation final : public SimulationBase {
       count += dead_[a];
     }
     dead_count_ = count;
+    // Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
+    // only. Its pairs feed only dead particles, whose sums nothing reads while they are dead
+    // (snapshots and totals refresh with every particle). Valid for this list only.
+    skip_row_.assign(n, 0);
+    for (Index a = 0; a < n; ++a) {
+      if (!dead_[a]) continue;
+      bool all_dead = true;
+      for (Index p = off[a]; p < off[a + 1] && all_dead; ++p) all_dead = dead_[idx[p]] != 0;
+      skip_row_[a] = all_dead;
+    }
+    skip_row_builds_ = neighbours_.builds();
+  }
+
+  /// The rows of dead particles the pair passes skip this evaluation (skip_dead), or null:
+  /// none when the list was rebuilt since mark_dead (its rows are others) or with sources (their
+  /// deposition weights read sigma* of every particle).
+  const std::uint8_t* rows_to_skip() const {
+    if (!skip_dead_ || sources_ || skip_row_.size() != static_cast<std::size_t>(particles_.size()) ||
+        skip_row_builds_ != neighbours_.builds())
+      return nullptr;
+    return skip_row_.data();
   }
   bool is_dead(Index a) const { return skip_dead_ && !dead_.empty() && dead_[a]; }
 
@@ -1256,8 +1283,10 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
+    const std::uint8_t* skip = rows_to_skip();
     symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) continue;
         double xa[D], sum[D];
         for (int k = 0; k < D; ++k) {
           xa[k] = pos[k][a];
@@ -1297,8 +1326,10 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // acc_a^i += nu_b (Z_a + Z_b)^{ji} grad_j, acc_b^i -= nu_a (Z_a + Z_b)^{ji} grad_j
+    const std::uint8_t* skip = rows_to_skip();
     symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) continue;
         double xa[D], sum[D], Za[D * D];
         for (int k = 0; k < D; ++k) {
           xa[k] = pos[k][a];
@@ -1863,6 +1894,8 @@ class Simulation final : public SimulationBase {
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
   bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
   std::vector<std::uint8_t> dead_, dead_scratch_;
+  std::vector<std::uint8_t> skip_row_;  ///< rows the pair passes skip (rows_to_skip)
+  std::int64_t skip_row_builds_ = -1;   ///< the list build skip_row_ belongs to
   Index dead_count_ = 0;
   DiffusionSettings diffusion_settings_;
   TransportSettings transport_;
