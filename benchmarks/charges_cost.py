@@ -56,6 +56,8 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "charges_cost.json")
+    parser.add_argument("--conformal-only", action="store_true",
+                        help="only the conformal cases (no lattice runs), e.g. for the ideal / viscous BSQ ratio")
     args = parser.parse_args(argv)
     os.environ["OMP_NUM_THREADS"] = "1"  # before the engine is loaded
 
@@ -135,6 +137,8 @@ def main(argv=None) -> int:
         ("lattice", False),
         ("lattice", True),
     ]
+    if args.conformal_only:
+        cases = cases[:2]
     names = {
         (viscous, eos_type, charged): f"{'viscous' if viscous else 'ideal'}/{eos_type}/{'BSQ' if charged else 'none'}"
         for viscous in (False, True)
@@ -160,6 +164,10 @@ def main(argv=None) -> int:
     ratios = {}
     for kind in ("ideal", "viscous"):
         c = {k.split("/", 1)[1]: v["us_per_particle_step"] for k, v in results.items() if k.startswith(kind)}
+        if args.conformal_only:
+            ratios[kind] = {"conformal_BSQ_over_conformal_none": c["conformal/BSQ"] / c["conformal/none"]}
+            print(kind, " ".join(f"{k} {v:.2f}" for k, v in ratios[kind].items()))
+            continue
         ratios[kind] = {
             "lattice_BSQ_over_conformal_BSQ": c["lattice/BSQ"] / c["conformal/BSQ"],
             "lattice_BSQ_over_conformal_none": c["lattice/BSQ"] / c["conformal/none"],
@@ -169,8 +177,10 @@ def main(argv=None) -> int:
         }
         print(kind, " ".join(f"{k} {v:.2f}" for k, v in ratios[kind].items()))
     c_v = {k: v["us_per_particle_step"] for k, v in results.items()}
-    for kind in ("conformal/none", "conformal/BSQ", "lattice/none", "lattice/BSQ"):
+    for kind in ("conformal/none", "conformal/BSQ") + (() if args.conformal_only else ("lattice/none", "lattice/BSQ")):
         ratios.setdefault("viscous_over_ideal", {})[kind] = c_v[f"viscous/{kind}"] / c_v[f"ideal/{kind}"]
+    ratios["ideal_conformal_none_over_viscous_conformal_BSQ"] = c_v["ideal/conformal/none"] / c_v["viscous/conformal/BSQ"]
+    print(f"ideal (conformal, no charges) / viscous (conformal, B S Q): {ratios['ideal_conformal_none_over_viscous_conformal_BSQ']:.3f}")
     record = {
         "benchmark": "charges_cost",
         "threads": 1,

@@ -7,11 +7,13 @@ step, then --steps timed steps. Every run is a fresh process with OMP_NUM_THREAD
 _core*.so copied in, e.g. of an older commit) the two builds are run
 alternately, --repeat times each, so that the load of the shared machine hits both alike, and
 the medians are compared; --sort adds this build with sph.sort_particles on (a shuffled-free
-lattice input, sorted along a Morton curve by the engine).
+lattice input, sorted along a Morton curve by the engine); --skins runs this build once per
+sph.skin value instead, --correction adds it with sph.gradient_correction on.
 
 Run by hand:
     .venv/bin/python benchmarks/step_cost.py [--particles 100000] [--steps 10] [--repeat 5]
                                              [--baseline FOLDER] [--sort]
+                                             [--skins 0.1,0.2,0.3,0.5] [--correction]
 writes benchmarks/results/step_cost.json.
 """
 
@@ -42,7 +44,8 @@ def _load_core(package_dir: str | None):
     return _core
 
 
-def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort: bool, shuffle: bool = False) -> dict:
+def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort: bool, shuffle: bool = False,
+             skin: float | None = None, correction: bool = False) -> dict:
     import numpy as np
 
     core = _load_core(core_path)
@@ -55,6 +58,10 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
         s.tau_pipi_ratio = s.lambda_piPi_ratio = s.phi7_ratio = 0.0
         s.vorticity = False
         s.max_inverse_reynolds = 5.0
+    if skin is not None:
+        s.skin = skin
+    if correction:
+        s.gradient_correction = True
     if sort and hasattr(s, "sort_particles"):
         s.sort_particles = True
     half = round(spacing * np.sqrt(particles) / 2 / spacing)
@@ -79,7 +86,7 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
     n, taken = sim.n_particles, sim.steps - steps0
     phases = {k: v - phases0[k] for k, v in sim.timings()}
     return {"us_per_particle_step": wall * 1e6 / (n * taken), "particles": n, "steps": taken,
-            "neighbour_rebuilds": sim.neighbour_rebuilds, "phases_seconds": phases}
+            "neighbour_rebuilds": sim.neighbour_rebuilds, "skin": s.skin, "phases_seconds": phases}
 
 
 def main() -> None:
@@ -92,30 +99,40 @@ def main() -> None:
                         help="folder with another build's relsph package (its python/relsph plus _core*.so)")
     parser.add_argument("--sort", action="store_true", help="also this build with sph.sort_particles on")
     parser.add_argument("--shuffle", action="store_true", help="hand the particles over in a random order")
+    parser.add_argument("--correction", action="store_true",
+                        help="also this build with sph.gradient_correction on (named corrected; viscous case)")
+    parser.add_argument("--skins", default=None,
+                        help="comma-separated sph.skin values: this build once per skin (named skin=VALUE)")
     parser.add_argument("--output", type=Path, default=ROOT / "benchmarks" / "results" / "step_cost.json")
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         job = json.loads(args.child)
-        print(json.dumps(_run_one(job["case"], job["particles"], job["steps"], job["core"], job["sort"], job["shuffle"])))
+        print(json.dumps(_run_one(job["case"], job["particles"], job["steps"], job["core"], job["sort"], job["shuffle"],
+                                  job.get("skin"), job.get("correction", False))))
         return
-    builds = {"this": (None, False)}
+    builds = {"this": (None, False, None, False)}
+    if args.skins:
+        builds = {f"skin={v}": (None, False, float(v), False) for v in args.skins.split(",")}
     if args.sort:
-        builds["sorted"] = (None, True)
+        builds["sorted"] = (None, True, None, False)
+    if args.correction:
+        builds["corrected"] = (None, False, None, True)
     if args.baseline:
-        builds["baseline"] = (args.baseline, False)
+        builds["baseline"] = (args.baseline, False, None, False)
     env = dict(os.environ, OMP_NUM_THREADS="1")
     runs: dict = {}
     for _ in range(args.repeat):
         for case in args.cases.split(","):
-            for name, (core, sort) in builds.items():
+            for name, (core, sort, skin, correction) in builds.items():
                 job = dict(case=case, particles=args.particles, steps=args.steps, core=core, sort=sort,
-                           shuffle=args.shuffle)
+                           shuffle=args.shuffle, skin=skin, correction=correction)
                 out = subprocess.run([sys.executable, __file__, "--child", json.dumps(job)], env=env,
                                      capture_output=True, text=True, check=True)
                 row = json.loads(out.stdout.strip().splitlines()[-1])
                 runs.setdefault(case, {}).setdefault(name, []).append(row)
-                print(f"{case:8s} {name:8s} {row['us_per_particle_step']:.3f} us/particle-step", flush=True)
+                print(f"{case:8s} {name:8s} {row['us_per_particle_step']:.3f} us/particle-step"
+                      f" ({row['neighbour_rebuilds']} list builds in all)", flush=True)
     summary = {}
     for case, by_build in runs.items():
         summary[case] = {}
@@ -124,12 +141,15 @@ def main() -> None:
             phases = {k: statistics.median(r["phases_seconds"][k] for r in rows) for k in rows[0]["phases_seconds"]}
             total = sum(phases.values())
             summary[case][name] = {"median_us_per_particle_step": statistics.median(vals), "min": min(vals),
+                                   "neighbour_rebuilds": rows[0]["neighbour_rebuilds"], "skin": rows[0].get("skin"),
                                    "all": vals, "particles": rows[0]["particles"], "steps": rows[0]["steps"],
                                    "phase_fractions": {k: v / total for k, v in phases.items()}}
         line = f"{case:8s} " + "  ".join(f"{name} median {d['median_us_per_particle_step']:.3f} (min {d['min']:.3f})"
                                          for name, d in summary[case].items())
         if "sorted" in summary[case]:
             line += f"  sorted/this {summary[case]['sorted']['median_us_per_particle_step'] / summary[case]['this']['median_us_per_particle_step']:.3f}"
+        if "corrected" in summary[case]:
+            line += f"  corrected/this {summary[case]['corrected']['median_us_per_particle_step'] / summary[case]['this']['median_us_per_particle_step']:.3f}"
         if "baseline" in summary[case]:
             line += f"  this/baseline {summary[case]['this']['median_us_per_particle_step'] / summary[case]['baseline']['median_us_per_particle_step']:.3f}"
         print(line)

@@ -8,6 +8,16 @@ target_compile_options(relsph_core PRIVATE -Wall -Wextra -Wpedantic)
 # loops' kernel blocks vectorise (selects instead of branches). Results are unchanged: IEEE
 # arithmetic either way, unlike -ffast-math.
 target_compile_options(relsph_core PRIVATE -fno-math-errno -fno-trapping-math)
+# Opt-in: instructions of the building machine (AVX2 / AVX-512 where present): the pair loops
+# vectorise 4-8 wide instead of 2. -ffp-contract=off keeps every operation IEEE and unfused
+# (no a*b+c turned into fma, which would differ between passes that must agree bit for bit);
+# ideal runs are then bit for bit those of the portable build, viscous runs agree to round-off
+# (Eigen's vectorised products sum in another order). The module runs only on CPUs with the
+# same instruction set. pip install -e . -C cmake.define.RELSPH_NATIVE=ON
+option(RELSPH_NATIVE "compile for the building machine's CPU (-march=native)" OFF)
+if(RELSPH_NATIVE)
+  target_compile_options(relsph_core PUBLIC -march=native -ffp-contract=off)
+endif()
 
 # relsph._core: thin pybind11 bindings over relsph_core.
 if(SKBUILD OR RELSPH_BUILD_PYTHON)

@@ -90,7 +90,7 @@ def test_gubser_defaults_resolved() -> None:
     assert ic.viscous is False  # null -> false: shear is off
     assert cfg.sph.h == pytest.approx(0.1)  # 2 * spacing
     assert cfg.sph.h_eta is None  # no eta_s axis in (2+1)D Milne
-    assert cfg.sph.skin == 0.1
+    assert cfg.sph.skin == 0.05
     assert (cfg.time.tau_end, cfg.time.dt, cfg.time.cfl, cfg.time.dt_max, cfg.time.integrator) == (
         2.0,
         None,

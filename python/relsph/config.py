@@ -291,7 +291,7 @@ IC_TYPES: dict[str, type[_ICBase]] = {
 class SPHConfig(_Section):
     h: Optional[float] = Field(None, gt=0, description="fm; null -> 2 * spacing")
     h_eta: Optional[float] = Field(None, gt=0, description="null -> 2 * spacing_eta")
-    skin: float = Field(0.1, ge=0, description="fraction of the support radius 2h")
+    skin: float = Field(0.05, ge=0, description="fraction of the support radius 2h")
     sort_particles: bool = Field(
         False,
         description="reorder the particles in the engine along a Morton curve at the start (neighbours "

@@ -23,7 +23,7 @@ struct Settings {
   std::string coordinates = "milne";
   double h = 0.1;       ///< transverse smoothing length [fm] (Cartesian: every axis)
   double h_eta = 0.1;   ///< longitudinal smoothing length in eta_s (Milne only)
-  double skin = 0.1;    ///< neighbour-list skin, fraction of the support radius
+  double skin = 0.05;   ///< neighbour-list skin, fraction of the support radius (docs/performance.md)
   /// Viscous runs: velocity gradients exact for linear flow on any particle arrangement
   /// (G = A L^{-1}, src/simulation.cpp density pass) instead of the plain difference form.
   /// More accurate shear stress on a distorted particle set, but the gradient is then no
