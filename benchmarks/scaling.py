@@ -38,6 +38,8 @@ def _job(job: dict) -> dict:
 
     s = _core.Settings()
     s.threads = job["threads"]
+    if job.get("skin") is not None:
+        s.skin = job["skin"]
     if job["case"].startswith("gubser"):
         spacing = job["spacing"]
         s.dimension, s.coordinates, s.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
