@@ -35,7 +35,9 @@ def read_run(path: Path) -> tuple[list[tuple[float, dict[str, np.ndarray]]], dic
             (float(group.attrs["tau"]), {key: group[key][()] for key in group})
             for _, group in sorted(f["snapshots"].items())
         ]
-        conservation = {key: f["conservation"][key][()] for key in f["conservation"]}
+        conservation = {
+            key: ds[()] for key, ds in f["conservation"].items() if isinstance(ds, h5py.Dataset)
+        }  # (conservation/steps, the per-step table of runs with sources, is a group)
     snapshots.sort(key=lambda item: item[0])
     return snapshots, conservation
 

@@ -47,6 +47,27 @@ def test_skip_dead_keeps_the_surface(run_hydro: Any) -> None:
     np.testing.assert_allclose(mid[True]["temperature"][hot], mid[False]["temperature"][hot], rtol=2e-3)
     # every snapshot value is current, also for dead particles (refreshed for the output)
     assert np.all(runs[True].at(3.0)["temperature"] < 0.15)
+    # a smooth flow: no particle is isolated from the live fluid before it crosses
+    assert runs[False].result.isolated == runs[True].result.isolated == 0
+    assert np.all(runs[True].at(3.0)["frozen"] == 1)
+
+
+def test_dead_particles_stream_freely(run_hydro: Any) -> None:
+    """A dead particle no longer interacts: it moves on a straight line with its last u (a
+    particle held in place would be a wall for the live fluid). The outermost corner of the
+    Gubser grid is below T_fo from the start and far from any live particle."""
+    cfg = copy.deepcopy(BASE)
+    cfg["freezeout"]["skip_dead"] = True
+    cfg["time"] = {"tau_end": 1.2, "dt": 0.02}
+    cfg["output"] = {"times": [1.1, 1.2]}
+    run = run_hydro(cfg, "stream")
+    (t0, a), (t1, b) = run.snapshots[1:]  # dead in every step in between (from step 2 on)
+    corner = int(np.argmax(np.sum(a["position"] ** 2, axis=1)))
+    u = a["u"][corner]
+    np.testing.assert_array_equal(b["u"][corner], u)
+    v = u / np.sqrt(1.0 + u @ u)
+    np.testing.assert_allclose(b["position"][corner], a["position"][corner] + v * (t1 - t0), rtol=0, atol=1e-12)
+    assert np.linalg.norm(v) > 0.2  # it does move (Gubser flow at r = 7 fm: v = 0.27)
 
 
 def test_dead_count_is_reported() -> None:

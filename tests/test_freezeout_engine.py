@@ -141,3 +141,58 @@ def test_run_writes_a_surface_the_exporters_read(tmp_path) -> None:
     back = read_iss(tmp_path / "iss")
     np.testing.assert_allclose(back.position, surface.position, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(back.dsigma, surface.dsigma, rtol=1e-5, atol=1e-7)
+
+
+def test_isolated_particle_freezes_out_where_it_is() -> None:
+    """A hot particle with no unfrozen neighbour in its kernel (here: none at all) is not resolved
+    fluid; it freezes out at the first check with its own state: T above the threshold, and
+    dsigma_mu = (J gamma nu/sigma*) u_mu, so u.dsigma = nu/sigma (its rest-frame volume)."""
+    s = _core.Settings()
+    s.dimension, s.coordinates, s.h, s.tau0, s.dt = 2, "cartesian", 0.2, 0.0, 0.01
+    s.freezeout, s.freezeout_value = "temperature", 0.15
+    sim = _core.Simulation(s)
+    g = np.arange(-1.0, 1.0 + 1e-9, 0.1)
+    X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
+    pos = np.r_[np.c_[X, Y], [[3.0, 0.0]]]  # the lone particle, 2 fm from the cold block
+    n = len(pos)
+    T = np.r_[np.full(n - 1, 0.1), 0.3]
+    u = np.zeros((n, 2))
+    u[-1] = [0.5, 0.0]
+    sim.initialise(pos, u, np.full(n, 0.01), "temperature", T)
+    sim.advance(0.03)
+    sim.snapshot()
+    assert sim.frozen == n and sim.isolated == 1
+    el = sim.freezeout_surface()
+    assert el["temperature"].shape == (1,) and el["temperature"][0] == pytest.approx(0.3, rel=1e-2)
+    ue, ds = el["u"][0], el["dsigma"][0]
+    volume = sim.view("weight")[-1] / sim.view("sigma_star")[-1]  # nu/sigma*, fm^2
+    gamma = np.sqrt(1.0 + 0.25)
+    np.testing.assert_allclose(ue, [gamma, 0.5, 0.0, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(ds, gamma * volume * np.array([gamma, -0.5, 0.0, 0.0]), rtol=1e-12)
+    u_dot = ue[0] * ds[0] + ue[1] * ds[1] + ue[2] * ds[2]
+    assert u_dot == pytest.approx(gamma * volume, rel=1e-12)  # nu/sigma = J gamma nu/sigma*
+
+
+def test_run_stops_when_every_particle_has_frozen_out(tmp_path) -> None:
+    """freezeout.stop_when_frozen: the run ends as soon as the last particle froze out (ideal
+    Gubser flow, T_fo = 0.15 GeV: before tau = 2.5 fm/c), with its last snapshot then."""
+    from relsph.config import ConfigError, config_from_dict
+    from relsph.output import read_output
+    from relsph.run import format_summary, run_simulation
+
+    base = {
+        "dimension": 2, "coordinates": "milne",
+        "initial_conditions": {"type": "gubser", "spacing": 0.1, "extent": 4.0},
+        "time": {"tau_end": 10.0}, "output": {"times": [1.5, 10.0]},
+        "freezeout": {"temperature": 0.15, "stop_when_frozen": True},
+    }
+    r = run_simulation(config_from_dict(base), output=tmp_path / "stop.h5", progress=False)
+    out = read_output(tmp_path / "stop.h5")
+    assert r.status == "ok" and r.frozen_out and 1.5 < r.tau < 2.5
+    assert [snap["tau"] for snap in out["snapshots"]] == [1.0, 1.5, r.tau]
+    assert out["run"]["frozen_out"] == 1 and out["run"]["frozen"] == r.particles == r.frozen
+    assert np.all(out["snapshots"][-1]["frozen"] == 1)
+    assert np.all(out["snapshots"][-1]["temperature"] < 0.15)
+    assert "every particle had frozen out" in format_summary(r)
+    with pytest.raises(ConfigError, match=r"freezeout\.stop_when_frozen needs freezeout\.temperature"):
+        config_from_dict({**base, "freezeout": {"stop_when_frozen": True}})

@@ -20,6 +20,7 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+import h5py
 import numpy as np
 import pytest
 
@@ -54,8 +55,10 @@ def test_standalone_source_module(tmp_path: Path) -> None:
 
 def box(milne: bool, T: float, dt: float, jets: list[dict[str, Any]] | None = None, deposits: list | None = None,
         u: tuple[float, float] = (0.0, 0.0), charges: list[str] | None = None, integrator: str = "rk2",
-        viscous: bool = False, extent: float = 3.0, spacing: float = 0.1) -> Any:
+        viscous: bool = False, extent: float = 3.0, spacing: float = 0.1, freezeout: float | None = None) -> Any:
     s = _core.Settings()
+    if freezeout is not None:
+        s.freezeout, s.freezeout_value = "temperature", freezeout
     s.dimension = 2
     s.coordinates = "milne" if milne else "cartesian"
     s.h = 2 * spacing
@@ -143,6 +146,21 @@ def test_static_medium_rk4_order() -> None:
     assert diffs[1] < 1e-4 and diffs[0] / diffs[1] > 4, diffs  # measured above second order
 
 
+def test_jets_couple_only_to_fluid_that_has_not_frozen_out() -> None:
+    """With a freeze-out criterion the medium is the unfrozen fluid: a static medium at
+    T = 0.3 GeV that is below a freeze-out temperature of 0.35 GeV (frozen from the start)
+    neither slows the jet nor receives anything; above a freeze-out temperature of 0.25 GeV it
+    is medium, and the run is the one without a criterion."""
+    runs = {}
+    for T_fo in (None, 0.25, 0.35):
+        sim = box(False, 0.3, 0.02, [jet()], freezeout=T_fo)
+        sim.advance(0.2)
+        runs[T_fo] = sim.conservation()
+    assert runs[None]["deposited_energy"] > 1.0
+    assert runs[0.25]["deposited_energy"] == runs[None]["deposited_energy"]
+    assert runs[0.35]["deposited_energy"] == 0.0 and runs[0.35]["jet_energy"][0] == 100.0
+
+
 def test_fluid_velocity_deposition_has_no_momentum_in_the_fluid_frame() -> None:
     """In a uniformly moving medium (u^x = 0.5) a jet along y with fluid_velocity deposition gives
     momentum = v_fluid x energy (nothing in the fluid frame); jet_velocity gives it along y."""
@@ -225,6 +243,10 @@ def test_empty_sources_are_bit_identical(run_hydro: Any) -> None:
         assert t1 == t2 and set(a) == set(b)
         for key in a:
             assert np.array_equal(a[key], b[key]), key
+    for run in (with_key, without):  # no per-step table either
+        assert run.result.conservation_steps == {}
+        with h5py.File(run.result.output, "r") as f:
+            assert "steps" not in f["conservation"]
 
 
 def test_dijet_run_output_and_summary(run_hydro: Any) -> None:
@@ -263,6 +285,38 @@ def test_dijet_run_output_and_summary(run_hydro: Any) -> None:
     assert abs(conservation_changes(c)["energy_balance"]) < 2e-3
 
 
+def test_per_step_totals_in_the_conservation_group(run_hydro: Any) -> None:
+    """conservation/steps: the engine's totals at every time step (cumulative). At every step the
+    fluid's energy + longitudinal work - its initial value - what the sources deposited is small;
+    the per-snapshot rows are the per-step rows at the snapshot times, value for value."""
+    from relsph.output import read_output
+    from relsph.run import format_summary, step_energy_balance
+
+    run = run_hydro(dijet_config(), "steps")
+    out = read_output(run.result.output)
+    steps, snaps = out["conservation_steps"], out["conservation"]
+    assert set(steps) == {"tau", "energy", "longitudinal_work", "momentum", "deposited_energy",
+                          "deposited_momentum", "jet_energy"}
+    # one row at the start of each of the 40 steps (dt = 0.01 from 1.0) and one at the end
+    assert len(steps["tau"]) == run.result.steps + 1 == 41
+    np.testing.assert_allclose(steps["tau"], 1.0 + 0.01 * np.arange(41), rtol=0, atol=1e-12)
+    assert steps["momentum"].shape == steps["deposited_momentum"].shape == (41, 2)
+    # the snapshot rows (tau = 1.0, 1.2, 1.4) are rows of the per-step table, bit for bit
+    for i, tau in enumerate(snaps["tau"]):
+        (row,) = np.flatnonzero(steps["tau"] == tau)
+        for key in steps:
+            np.testing.assert_array_equal(steps[key][row], snaps[key][i], err_msg=f"{key} at tau = {tau}")
+    # energy balance at every step: measured at most 1.2e-4 (relative, second order in dt)
+    balance = step_energy_balance(steps)
+    assert balance[0] == 0.0 and np.max(np.abs(balance)) < 1e-3, np.max(np.abs(balance))
+    # cumulative, and exactly what the jets lost (slab 0.1) at every step
+    assert np.all(np.diff(steps["deposited_energy"]) >= 0) and steps["deposited_energy"][-1] > 0
+    np.testing.assert_allclose(steps["jet_energy"].sum(axis=1) + 0.1 * steps["deposited_energy"], 200.0, rtol=1e-12)
+    with h5py.File(run.result.output, "r") as f:
+        assert f["conservation/steps/energy"].attrs["units"] == "GeV"
+    assert "largest over 41 steps" in format_summary(run.result)
+
+
 def test_random_direction_is_reproducible() -> None:
     from relsph.run import source_terms
 
@@ -278,40 +332,68 @@ def test_random_direction_is_reproducible() -> None:
 
 @pytest.mark.slow
 def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> None:
-    """A 500 GeV di-jet in viscous (2+1)D Gubser flow (spacing 0.05, h 0.1) runs without NaN to
-    freeze-out; the causality classes of the particles the jets crossed are counted."""
+    """A 500 GeV di-jet (§8 as stated: no flow factor) in viscous (2+1)D Gubser flow (spacing
+    0.05 fm, h 0.1 fm) runs without NaN until every particle has frozen out
+    (freezeout.stop_when_frozen); the causality classes of the particles the jets crossed are
+    counted, and the per-step energy balance is checked.
+
+    What it takes (docs/sources.md, "Violent jets"): the jets couple only to fluid that has not
+    frozen out, so they stop when they leave the hydrodynamic medium instead of re-heating frozen
+    fluid; particles isolated from the live fluid (the other unfrozen particles weigh less in
+    their kernel than they do) freeze out where they are instead of cooling only as tau^(-1/3)
+    under their own kernel's density; dead particles stream freely and do not limit the step."""
     cfg = dijet_config(
         initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
         sph={"h": 0.1},
-        time={"tau_end": 3.5},
-        output={"times": [2.0, 3.5]},
+        time={"tau_end": 12.0},
+        output={"times": [2.0, 12.0]},
         hydro={
             "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
             "initial": "analytic",
             "regulator": {"max_inverse_reynolds": 1.0},
         },
-        freezeout={"temperature": 0.15},
+        freezeout={"temperature": 0.15, "skip_dead": True, "stop_when_frozen": True},
         sources=[{"type": "dijet", "energy": 500.0}],
     )
     run = run_hydro(cfg, "dijet500")
-    assert run.result.status == "ok"
+    r = run.result
+    # ended by freeze-out, not by tau_end: measured at tau = 3.74 fm/c after 826 steps
+    assert r.status == "ok" and r.frozen_out and r.tau < 6.0
+    assert r.frozen == r.particles == 40401
+    assert [t for t, _ in run.snapshots] == [1.0, 2.0, r.tau]
     last = run.snapshots[-1][1]
-    assert np.all(np.isfinite(last["temperature"])) and np.all(np.isfinite(last["shear_stress"]))
+    for key, value in last.items():
+        assert np.all(np.isfinite(value)), key
+    assert np.all(last["frozen"] == 1)
+    # every particle that started above T_fo left one element
+    first = run.snapshots[0][1]
+    with h5py.File(r.output, "r") as f:
+        elements = f["freezeout/temperature"].shape[0]
+        tau_h, active = f["sources/tau"][()], f["sources/active"][()]
+    assert elements == np.count_nonzero(first["temperature"] > 0.15) == 4621
+    # the jets stopped when they left the live fluid (each has 456 GeV left, inactive after
+    # tau ~ 3.1 fm/c)
+    c = run.conservation
+    assert np.all(c["jet_energy"][-1] < 480.0) and np.all(c["jet_energy"][-1] > 400.0)
+    assert np.all(active[tau_h > r.tau - 0.3] == 0)
+    # causality near the jets (|y| < 0.5) at the end: measured causal 46, undetermined 2187,
+    # acausal 14; the regulator (sqrt(pi:pi) <= P) acts throughout
     x, y = last["position"].T
-    near = np.abs(y) < 0.5  # the band the jets crossed
+    near = np.abs(y) < 0.5
     counts = np.bincount(last["causality"][near].astype(int), minlength=3)
     assert counts.sum() == np.count_nonzero(near) > 0
-    # measured at tau = 3.5: causal 1281, undetermined 876, acausal 0 near the jets; the
-    # regulator (sqrt(pi:pi) <= P) acts ~2e6 times, the deformation limit of the step keeps
-    # pi:sigma resolved (1142 steps)
-    assert counts[2] == 0
-    assert run.result.regulated > 0
+    assert counts[2] < 0.02 * counts.sum()
+    assert r.regulated > 0
+    # 303 particles froze out isolated from the live fluid (T up to 0.59 GeV at their element:
+    # mostly jet-heated particles in the cavities the jets blew); 231 are above T_fo at the end,
+    # all frozen out (isolated ones, and fluid re-heated after freeze-out)
     hot = np.count_nonzero(last["temperature"] > 0.15)
-    assert hot < 0.01 * last["temperature"].size  # measured 279 of 40401 (the jets' hot spots)
-    first_hot = np.count_nonzero(run.snapshots[1][1]["temperature"] > 0.15)
-    assert hot < first_hot
-    c = run.conservation
-    assert np.all(c["jet_energy"][-1] < 500.0)
+    assert 0 < r.isolated < 0.1 * elements and hot < 0.01 * r.particles
+    # energy balance at every step, E + work - E0 - deposited: measured at most 1.7e-2 (the
+    # regulator removes stress energy where it acts)
+    from relsph.run import step_energy_balance
+
+    assert np.max(np.abs(step_energy_balance(r.conservation_steps))) < 5e-2
 
 
 def test_config_errors() -> None:

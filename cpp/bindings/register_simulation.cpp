@@ -177,6 +177,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("freezeout", &Settings::freezeout)
       .def_readwrite("freezeout_value", &Settings::freezeout_value)
       .def_readwrite("skip_dead", &Settings::skip_dead)
+      .def_readwrite("stop_when_frozen", &Settings::stop_when_frozen)
       .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.")
       .def_readwrite("diffusion", &Settings::diffusion)
       .def_readwrite("kappa_over_T2", &Settings::kappa_over_T2, "9 values, row-major (B, S, Q)")
@@ -285,6 +286,12 @@ void register_simulation(py::module_& m) {
       .def_property_readonly("threads", [](const PySimulation& s) { return s.impl->threads(); })
       .def_property_readonly("dead", [](const PySimulation& s) { return s.impl->dead(); },
                              "Particles not evolved in the last step (frozen out, no live particle within reach).")
+      .def_property_readonly("frozen", [](const PySimulation& s) { return s.impl->frozen(); },
+                             "Particles frozen out so far (crossed, started below, or isolated above the threshold).")
+      .def_property_readonly("isolated", [](const PySimulation& s) { return s.impl->isolated(); },
+                             "Particles frozen out because no other particle was left in their kernel support.")
+      .def_property_readonly("finished", [](const PySimulation& s) { return s.impl->finished(); },
+                             "True once the run ended because every particle froze out (stop_when_frozen).")
       .def_property_readonly("dimension", [](const PySimulation& s) { return s.impl->dimension(); })
       .def_property_readonly("coordinates", [](const PySimulation& s) { return s.impl->coordinates(); })
       .def("snapshot", [](PySimulation& self) { return fields_to_dict(self.impl->snapshot()); },
@@ -320,6 +327,39 @@ void register_simulation(py::module_& m) {
              return d;
            },
            "Conserved totals (GeV; per unit eta in (2+1)D Milne).")
+      .def("conservation_steps",
+           [](const PySimulation& self) {
+             const std::vector<relsph::Conservation> rows = self.impl->conservation_steps();
+             const auto m = static_cast<py::ssize_t>(rows.size());
+             const auto D = static_cast<py::ssize_t>(self.impl->dimension());
+             py::dict d;
+             if (m == 0) return d;
+             const auto jets = static_cast<py::ssize_t>(rows[0].jet_energy.size());
+             py::array_t<double> tau(m), energy(m), work(m), dep(m);
+             py::array_t<double> mom({m, D}), dmom({m, D}), je({m, jets});
+             for (py::ssize_t i = 0; i < m; ++i) {
+               const auto& c = rows[static_cast<std::size_t>(i)];
+               tau.mutable_at(i) = c.tau;
+               energy.mutable_at(i) = c.energy;
+               work.mutable_at(i) = c.longitudinal_work;
+               dep.mutable_at(i) = c.deposited_energy;
+               for (py::ssize_t k = 0; k < D; ++k) {
+                 mom.mutable_at(i, k) = c.momentum[static_cast<std::size_t>(k)];
+                 dmom.mutable_at(i, k) = c.deposited_momentum[static_cast<std::size_t>(k)];
+               }
+               for (py::ssize_t j = 0; j < jets; ++j) je.mutable_at(i, j) = c.jet_energy[static_cast<std::size_t>(j)];
+             }
+             d["tau"] = tau;
+             d["energy"] = energy;
+             d["longitudinal_work"] = work;
+             d["momentum"] = mom;
+             d["deposited_energy"] = dep;
+             d["deposited_momentum"] = dmom;
+             if (jets > 0) d["jet_energy"] = je;
+             return d;
+           },
+           "Runs with sources: the totals at every step start and conservation() call, one row per time "
+           "(columns as in conservation(), cumulative, GeV); an empty dict without sources.")
       .def("timings", [](const PySimulation& s) { return s.impl->timings(); },
            "Accumulated wall seconds per phase of the equations of motion: (name, seconds) pairs.")
       .def("view_names", [](const PySimulation& s) { return s.impl->view_names(); })

@@ -188,6 +188,10 @@ class Simulation final : public SimulationBase {
     steps_ = 0;
     refreshed_steps_ = -1;
     initialised_ = true;
+    finished_ = false;
+    step_totals_.clear();
+    frozen_count_ = 0;
+    isolated_count_ = 0;
     elements_.clear();
     refresh(y);
     if (criterion_.enabled()) start_freezeout(y);
@@ -200,7 +204,7 @@ class Simulation final : public SimulationBase {
                   format_number(tau_));
     long taken = 0;
     auto rhs = [this](double t, const double* y, double* dydt) { evaluate(t, y, dydt); };
-    while (tau_ < tau_target && taken < max_steps) {
+    while (tau_ < tau_target && taken < max_steps && !finished_) {
       const double remaining = tau_target - tau_;
       bool lands = false;
       double event = std::numeric_limits<double>::infinity();
@@ -208,8 +212,13 @@ class Simulation final : public SimulationBase {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
         if (criterion_.enabled()) detect_crossings(particles_.state.data());
-        if (skip_dead_) mark_dead();
+        if (skip_dead_) mark_dead(particles_.state.data());
         if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
+        if (sources_) record_step_totals(particles_.state.data());
+        if (settings_.stop_when_frozen && criterion_.enabled() && frozen_count_ == particles_.size()) {
+          finished_ = true;  // the whole fluid has frozen out: no step (0 cancels it)
+          return 0.0;
+        }
         double dt = settings_.dt > 0.0 ? settings_.dt : cfl_step();
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
         if (sources_) {
@@ -231,6 +240,7 @@ class Simulation final : public SimulationBase {
       };
       step_start_ = tau_;
       const double dt = integrator_.step(tau_, particles_.state, rhs, choose_dt);
+      if (finished_) break;
       tau_ = lands ? tau_target : (std::isfinite(event) ? event : tau_ + dt);
       last_dt_ = dt;
       ++steps_;
@@ -250,6 +260,10 @@ class Simulation final : public SimulationBase {
   int threads() const override { return omp_get_max_threads(); }
   long regulated() const override { return regulated_; }
   long dead() const override { return static_cast<long>(dead_count_); }
+  long frozen() const override { return static_cast<long>(frozen_count_); }
+  long isolated() const override { return isolated_count_; }
+  bool finished() const override { return finished_; }
+  std::vector<Conservation> conservation_steps() const override { return step_totals_; }
   std::string coordinates() const override { return Coords::name; }
   const Settings& settings() const override { return settings_; }
 
@@ -314,6 +328,11 @@ class Simulation final : public SimulationBase {
       out.push_back(std::move(rung));
       out.push_back(std::move(status));
     }
+    if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n)) {
+      NamedField f{"frozen", 1, std::vector<double>(n), false};
+      for (Index a = 0; a < n; ++a) f.data[a] = frozen_[a];
+      out.push_back(std::move(f));
+    }
     if constexpr (Viscous) viscous_snapshot(y, out);
     return out;
   }
@@ -322,30 +341,64 @@ class Simulation final : public SimulationBase {
     require_initialised();
     const double* y = particles_.state.data();
     refresh(y);
+    Conservation c = totals(y);
+    // the per-step table gets this row too, so that its rows at snapshot times are these
+    if (sources_) append_step_totals(c);
+    return c;
+  }
+
+ private:
+  /// Conserved totals of the state y at tau_ from the derived fields of its last evaluation
+  /// (no refresh). Per-particle terms in parallel, then summed in particle order: the same
+  /// numbers for any thread count.
+  /// Particle a's energy and D momentum components (internal units) from the derived fields of
+  /// the last evaluation, into term[0], term[n], ..., term[D n] (stride n).
+  void particle_totals(Index a, const double* y, double* term) const {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double J = Geo::jacobian(tau_);
+    const double nu = particles_.weight[a];
+    if constexpr (Viscous) {
+      // nu J T^{00}/sigma*, T^{00} = (e+P+Pi) gamma^2 - (P+Pi) + pi^{00}; momentum nu Q^i
+      const viscous::ParticleState p = particle_state(a, y, tau_);
+      double pi[4][4] = {};
+      if (p.shear) viscous::reconstruct_shear<double>(p.u, p.p5, pi);
+      const double t00 = (p.e + p.P + p.Pi) * p.u[0] * p.u[0] - (p.P + p.Pi) + pi[0][0];
+      term[0] = nu * J * t00 / p.sigma_star;
+      double Q[3];
+      viscous::momentum(p, Q);
+      for (int k = 0; k < D; ++k) term[(1 + k) * n] = nu * Q[axes_[k] - 1] * (k == kEta ? tau_ : 1.0);
+    } else {
+      const double w = particles_.enthalpy_per_sigma[a];
+      // nu T^{tau tau} J / sigma* = nu [(w/sigma) gamma - J P/sigma*]
+      term[0] = nu * (w * particles_.gamma[a] - J * particles_.pressure[a] / particles_.sigma_star[a]);
+      for (int k = 0; k < D; ++k) term[(1 + k) * n] = nu * w * L.u(y, k)[a] * (k == kEta ? tau_ : 1.0);
+    }
+  }
+
+  Conservation totals(const double* y) {
+    const StateLayout& L = particles_.layout;
+    const Index n = particles_.size();
     const double* S = L.specific_entropy(y);
+    std::vector<double>& term = totals_scratch_;  // energy, then D momentum components
+    term.resize(static_cast<std::size_t>(1 + D) * n);
+    // A dead particle (skip_dead) counts with the energy and momentum it had when it died: it
+    // no longer exchanges any, and does no longitudinal work (dead_totals_, set by mark_dead).
+    const bool frozen_dead = skip_dead_ && dead_.size() == static_cast<std::size_t>(n) &&
+                             dead_totals_.size() == term.size();
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a) {
+      if (frozen_dead && dead_[a]) {
+        for (int m = 0; m <= D; ++m) term[m * n + a] = dead_totals_[m * n + a];
+        continue;
+      }
+      particle_totals(a, y, term.data() + a);
+    }
     double energy = 0.0, entropy = 0.0, mom[3] = {0, 0, 0};
     for (Index a = 0; a < n; ++a) {
-      const double nu = particles_.weight[a];
-      entropy += nu * S[a];
-      if constexpr (Viscous) {
-        // nu J T^{00}/sigma*, T^{00} = (e+P+Pi) gamma^2 - (P+Pi) + pi^{00}; momentum nu Q^i
-        const viscous::ParticleState p = particle_state(a, y, tau_);
-        double pi[4][4] = {};
-        if (p.shear) viscous::reconstruct_shear<double>(p.u, p.p5, pi);
-        const double t00 = (p.e + p.P + p.Pi) * p.u[0] * p.u[0] - (p.P + p.Pi) + pi[0][0];
-        energy += nu * J * t00 / p.sigma_star;
-        double Q[3];
-        viscous::momentum(p, Q);
-        for (int k = 0; k < D; ++k) mom[k] += nu * Q[axes_[k] - 1] * (k == kEta ? tau_ : 1.0);
-      } else {
-        const double w = particles_.enthalpy_per_sigma[a];
-        // nu T^{tau tau} J / sigma* = nu [(w/sigma) gamma - J P/sigma*]
-        energy += nu * (w * particles_.gamma[a] - J * particles_.pressure[a] / particles_.sigma_star[a]);
-        for (int k = 0; k < D; ++k) mom[k] += nu * w * L.u(y, k)[a] * (k == kEta ? tau_ : 1.0);
-      }
+      entropy += particles_.weight[a] * S[a];
+      energy += term[a];
+      for (int k = 0; k < D; ++k) mom[k] += term[(1 + k) * n + a];
     }
     Conservation c;
     c.tau = tau_;
@@ -374,6 +427,21 @@ class Simulation final : public SimulationBase {
     }
     return c;
   }
+
+  /// One row of the per-step table (once per time: a snapshot and the next step's start share
+  /// theirs, and the snapshot's row, computed after a refresh, is the one kept).
+  void append_step_totals(const Conservation& c) {
+    if (!step_totals_.empty() && step_totals_.back().tau == c.tau) return;
+    step_totals_.push_back(c);
+  }
+  /// At a step's start, from its first stage (no extra evaluation): an O(N) reduction. With
+  /// skip_dead, dead particles enter with the thermodynamics of their last evaluation.
+  void record_step_totals(const double* y) {
+    if (!step_totals_.empty() && step_totals_.back().tau == tau_) return;
+    append_step_totals(totals(y));
+  }
+
+ public:
 
   std::vector<std::pair<std::string, double>> timings() const override {
     return {{"neighbours", timings_[0]}, {"density", timings_[1]}, {"eos", timings_[2]},
@@ -438,7 +506,7 @@ class Simulation final : public SimulationBase {
   /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
   /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
   /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 20;
+  static constexpr int kMaxPairFields = 21;
   template <class Body>
   void symmetric_pass(int fields, double* const* out, Body&& body) {
     const Index n = particles_.size();
@@ -542,12 +610,22 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     out[0] = sig;
     out[1] = dsig;
-    const int fields = Viscous ? (correct ? 2 + 2 * D * D : 2 + D * D) : 2;
+    const int base_fields = Viscous ? (correct ? 2 + 2 * D * D : 2 + D * D) : 2;
     if constexpr (Viscous) {
       for (int m = 0; m < D * D; ++m) out[2 + m] = vgrad + static_cast<std::size_t>(m) * n;
       if (correct)
         for (int m = 0; m < D * D; ++m) out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
     }
+    // Freeze-out runs: the kernel weight of the OTHER unfrozen particles, sum_{b != a, live}
+    // nu_b W_ab (detect_crossings: is the live fluid around a resolved?).
+    const bool live = criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n);
+    const unsigned char* frz = live ? frozen_.data() : nullptr;
+    if (live) {
+      live_weight_.resize(n);
+      out[base_fields] = live_weight_.data();
+    }
+    const int fields = base_fields + (live ? 1 : 0);
+    const int lf = base_fields;
     symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
       double* as = acc[0];
       double* ads = acc[1];
@@ -559,7 +637,7 @@ class Simulation final : public SimulationBase {
           ua[k] = uh[k][a];
         }
         const double nua = nu[a];
-        double sum = nua * w0, dsum = 0.0;
+        double sum = nua * w0, dsum = 0.0, lsum = 0.0;
         double du[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
         for (Index p = off[a]; p < off[a + 1]; ++p) {
@@ -577,6 +655,10 @@ class Simulation final : public SimulationBase {
           const double nub = nu[b];
           sum += nub * W;
           as[b] += nua * W;
+          if (live) {
+            if (!frz[b]) lsum += nub * W;
+            if (!frz[a]) acc[lf][b] += nua * W;
+          }
           double vg = 0.0;
           for (int k = 0; k < D; ++k) vg += (va[k] - vel[k * n + b]) * grad[k];
           dsum += nub * vg;
@@ -604,6 +686,7 @@ class Simulation final : public SimulationBase {
         }
         as[a] += sum;
         ads[a] += dsum;
+        if (live) acc[lf][a] += lsum;
         if constexpr (Viscous) {
           for (int i = 0; i < D; ++i)
             for (int j = 0; j < D; ++j) acc[2 + i * D + j][a] += du[i][j];
@@ -783,8 +866,10 @@ class Simulation final : public SimulationBase {
   /// neighbour list (support + skin): it can no longer influence live fluid, so it stops being
   /// evolved (its rates are zero, its EoS and viscous algebra are skipped) until a live particle
   /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
-  void mark_dead() {
+  void mark_dead(const double* y) {
     const Index n = particles_.size();
+    was_dead_.swap(dead_);
+    if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
     dead_.assign(n, 0);
     if (frozen_.size() != static_cast<std::size_t>(n)) return;
     std::vector<std::uint8_t>& near = dead_scratch_;
@@ -810,16 +895,32 @@ class Simulation final : public SimulationBase {
       count += dead_[a];
     }
     dead_count_ = count;
+    // The energy and momentum each newly dead particle carries from now on: those of this
+    // step's first stage, in which it was still evolved.
+    dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
+    for (Index a = 0; a < n; ++a)
+      if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
   }
   bool is_dead(Index a) const { return skip_dead_ && !dead_.empty() && dead_[a]; }
 
-  /// Every per-particle rate of particle a set to zero (a dead particle stays as it is).
-  void zero_rates(Index a, double* dydt) {
+  /// Rates of a dead particle: it no longer interacts, so it streams freely (a particle held
+  /// in place would be a wall the live fluid runs into, compressing and re-heating it): x moves
+  /// with u/u^tau, the transverse u is constant and, in Milne, the tetrad tau u^eta decays as
+  /// 1/tau (p_eta conserved on the geodesic). S, N_X, Pi and pi stay as they are.
+  void free_streaming_rates(Index a, const double* y, double tau, double* dydt) {
     const StateLayout& L = particles_.layout;
     const Index n = L.n;
     for (int f = 0; f < L.fields(); ++f) dydt[static_cast<std::size_t>(f) * n + a] = 0.0;
+    const double g = particles_.gamma[a];  // from this state's density pass
+    for (int k = 0; k < D; ++k) {
+      const double uk = L.u(y, k)[a];
+      L.position(dydt, k)[a] = k == kEta ? uk / (g * tau) : uk / g;
+      if (k == kEta) L.u(dydt, k)[a] = -uk / tau;
+    }
     if constexpr (Viscous) {
       for (int k = 0; k < D; ++k) particles_.acceleration[k * n + a] = 0.0;
+      particles_.expansion_rate[a] = 0.0;  // not a fluid element any more (no stale rates)
+      particles_.shear_rate_squared[a] = 0.0;
     }
   }
 
@@ -838,6 +939,9 @@ class Simulation final : public SimulationBase {
     in.sigma_star = particles_.sigma_star.data();
     in.entropy_density = particles_.entropy_density.data();
     in.temperature = particles_.temperature.data();
+    // Jets couple to the fluid that has not frozen out (sources.hpp); frozen_ changes only at
+    // step starts, so every stage of a step sees the same medium.
+    if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(in.n)) in.frozen = frozen_.data();
     in.h = settings_.h;
     in.h_eta = settings_.h_eta;
     return in;
@@ -1037,7 +1141,7 @@ class Simulation final : public SimulationBase {
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
-        zero_rates(a, dydt);
+        free_streaming_rates(a, y, tau, dydt);
         continue;
       }
       const double g = P.gamma[a], cs2 = P.sound_speed_squared[a], w = P.enthalpy_per_sigma[a];
@@ -1246,7 +1350,7 @@ class Simulation final : public SimulationBase {
 #pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
-        zero_rates(a, dydt);
+        free_streaming_rates(a, y, tau, dydt);
         continue;
       }
       viscous::ParticleState p = particle_state(a, y, tau);
@@ -1461,10 +1565,12 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     previous_.assign(static_cast<std::size_t>(kRecord) * n, 0.0);
     frozen_.assign(n, 0);
+    frozen_count_ = 0;
     for (Index a = 0; a < n; ++a) {
       current_record(y, a, &previous_[a * kRecord]);
       // Already below the threshold at the start: never crosses, contributes no element.
       if (previous_[a * kRecord] <= criterion_.value) frozen_[a] = 1;
+      frozen_count_ += frozen_[a];
     }
     previous_tau_ = tau_;
     detected_step_ = steps_;
@@ -1485,10 +1591,19 @@ class Simulation final : public SimulationBase {
     // 1. Which particles cross in this step (the others record their current values).
     std::vector<Index>& crossing = crossing_;
     crossing.clear();
+    const double w0 = kernel_.self_value();
+    const bool have_live = live_weight_.size() == static_cast<std::size_t>(n);
     for (Index a = 0; a < n; ++a) {
       if (frozen_[a]) continue;
       current_record(y, a, now);
-      if (now[0] > Xf) {
+      // Isolated from the live fluid: the other unfrozen particles weigh less in its kernel
+      // than the particle itself (no neighbour at all, or only frozen ones, or one live
+      // partner). The region above the threshold around it is then smaller than one particle:
+      // not resolved fluid (a lone particle feels no pressure gradient and keeps its own
+      // kernel's density, cooling only as tau^(-1/3)). It is frozen out where it is; v-USPhydro
+      // and CCAKE do the same with particles that have no neighbour left.
+      const bool isolated = have_live ? live_weight_[a] < P.weight[a] * w0 : P.sigma_star[a] <= P.weight[a] * w0;
+      if (now[0] > Xf && !isolated) {
         std::copy(now, now + kRecord, &previous_[a * kRecord]);
         continue;
       }
@@ -1533,6 +1648,28 @@ class Simulation final : public SimulationBase {
       double* before = &previous_[a * kRecord];
       const double X0 = before[0], X1 = now[0];
       frozen_[a] = 1;
+      ++frozen_count_;
+      if (X1 > Xf) {
+        // Isolated above the threshold: the element is the particle's rest-frame volume at tau_,
+        // dsigma_mu = (J gamma nu/sigma*) u_mu (covariant, eta component tau^2 u^eta), so that
+        // u.dsigma = nu/sigma as for every element.
+        ++isolated_count_;
+        SurfaceElement el;
+        el.x[0] = tau_;
+        for (int m = 1; m < 4; ++m) el.x[m] = now[m];
+        for (int m = 0; m < 4; ++m) el.u[m] = now[4 + m];
+        el.T = now[8];
+        el.e = now[9];
+        el.P = now[10];
+        el.Pi = now[11];
+        for (int c = 0; c < 10; ++c) el.pi[c] = now[12 + c];
+        for (int X = 0; X < 3; ++X) el.mu[X] = now[22 + X];
+        const double c = Geo::jacobian(tau_) * el.u[0] * P.weight[a] / P.sigma_star[a];
+        el.dsigma[0] = c * el.u[0];
+        for (int m = 1; m < 4; ++m) el.dsigma[m] = -c * el.u[m] * (Coords::is_milne && m == 3 ? tau_ : 1.0);
+        elements_.push_back(el);
+        continue;
+      }
       const double f = X0 > X1 ? (X0 - Xf) / (X0 - X1) : 1.0;  // fraction of the step
       SurfaceElement el;
       el.x[0] = previous_tau_ + f * dtau;
@@ -1608,6 +1745,7 @@ class Simulation final : public SimulationBase {
     const bool shear = settings_.shear, bulk = settings_.bulk;
 #pragma omp parallel for reduction(max : smax, strain) reduction(min : relax) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
+      if (is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
       double u2 = 0.0;
       for (int k = 0; k < D; ++k) u2 += L.u(y, k)[a] * L.u(y, k)[a];
       const double v = std::sqrt(u2) / P.gamma[a];
@@ -1622,6 +1760,7 @@ class Simulation final : public SimulationBase {
     if constexpr (Charged)
       if (diffusion_)
         for (Index a = 0; a < n; ++a) {
+          if (is_dead(a)) continue;
           double kappa[3][3], tau_V;
           diffusion_coefficients(diffusion_settings_, P.temperature[a], kappa, tau_V);
           relax = std::min(relax, tau_V);
@@ -1689,7 +1828,8 @@ class Simulation final : public SimulationBase {
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
   bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
-  std::vector<std::uint8_t> dead_, dead_scratch_;
+  std::vector<std::uint8_t> dead_, dead_scratch_, was_dead_;
+  std::vector<double> dead_totals_;  ///< energy and momentum of each dead particle at its death (stride n)
   Index dead_count_ = 0;
   DiffusionSettings diffusion_settings_;
   TransportSettings transport_;
@@ -1710,6 +1850,12 @@ class Simulation final : public SimulationBase {
   long regulated_ = 0;
   std::vector<double> previous_;        ///< kRecord values per particle at the previous check
   std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)
+  Index frozen_count_ = 0;              ///< number of 1s in frozen_
+  long isolated_count_ = 0;             ///< of those, frozen out because isolated above the threshold
+  bool finished_ = false;               ///< stop_when_frozen: every particle has frozen out
+  std::vector<Conservation> step_totals_;  ///< runs with sources: the per-step totals
+  std::vector<double> totals_scratch_;  ///< per-particle terms of totals()
+  std::vector<double> live_weight_;     ///< freeze-out runs: sum over other unfrozen b of nu_b W_ab
   std::vector<SurfaceElement> elements_;
   std::vector<Index> crossing_;                 ///< scratch of detect_crossings
   std::vector<unsigned char> crossing_wanted_;  ///< scratch of detect_crossings

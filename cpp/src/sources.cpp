@@ -294,11 +294,16 @@ std::array<double, 3> SourceSet::probe_impl(double tau, const double* xs, double
   double* kb = kernel_.data();
   double* part = partial_.data();
   const double* const* x = in.position;
+  const std::uint8_t* frozen = in.frozen;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (Index blk = 0; blk < blocks; ++blk) {
     const Index a0 = blk * kBlock, a1 = std::min(n, a0 + kBlock);
     double z = 0.0, ss = 0.0, tt = 0.0;
     for (Index a = a0; a < a1; ++a) {
+      if (frozen != nullptr && frozen[a]) {
+        kb[a] = 0.0;  // not medium any more: no weight, no share in s and T
+        continue;
+      }
       double d[3];
       for (int k = 0; k < D; ++k) d[k] = x[k][a] - xs[k];
       const double V = in.weight[a] / in.sigma_star[a];
@@ -466,9 +471,11 @@ void SourceSet::rates(double tau, double step_start, const SourceInput& in, cons
     *dep_E += R;
     for (int k = 0; k < D; ++k) dep_p[k] += fluid ? ptot[k] : rp[k];
   }
+  SourceInput all = in;  // file deposits go wherever they are placed, frozen fluid included
+  all.frozen = nullptr;
   for (const Internal& s : dep_int_) {
     if (!(tw >= s.t_on && tw < s.t_off)) continue;
-    const auto p = probe(tau, s.x0, s.h, in, false);
+    const auto p = probe(tau, s.x0, s.h, all, false);
     const double Z = p[0];
     if (!(Z > 0.0)) continue;
     const double inv = 1.0 / s.slab;
@@ -476,7 +483,7 @@ void SourceSet::rates(double tau, double step_start, const SourceInput& in, cons
     const double rp[3] = {s.rp[0] * inv, s.rp[1] * inv, s.rp[2] * inv};
     const double rn[3] = {s.rn[0] * inv, s.rn[1] * inv, s.rn[2] * inv};
     const bool has_n = rn[0] != 0.0 || rn[1] != 0.0 || rn[2] != 0.0;
-    deposit(in, Z, R, rp, false, has_n ? rn : nullptr, dP, dN);
+    deposit(all, Z, R, rp, false, has_n ? rn : nullptr, dP, dN);
     *dep_E += R;
     for (int k = 0; k < D; ++k) dep_p[k] += rp[k];
     for (int X = 0; X < 3; ++X) dep_n[X] += rn[X];

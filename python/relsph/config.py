@@ -395,13 +395,20 @@ class FreezeoutConfig(_Section):
     skip_dead: bool = Field(
         False,
         description="stop evolving particles that have frozen out and have no unfrozen particle within "
-        "reach (they keep their last state; saves the EoS and viscous work at late times)",
+        "reach (they stream freely with their last state; saves the EoS and viscous work at late times)",
+    )
+    stop_when_frozen: bool = Field(
+        False,
+        description="end the run once every particle has frozen out (before time.tau_end; the last "
+        "snapshot is written then)",
     )
 
     @model_validator(mode="after")
     def _one_criterion(self) -> "FreezeoutConfig":
         if self.temperature is not None and self.energy_density is not None:
             raise _Problem("freezeout: give temperature or energy_density, not both")
+        if self.stop_when_frozen and self.criterion == "off":
+            raise _Problem("freezeout.stop_when_frozen needs freezeout.temperature or freezeout.energy_density")
         return self
 
     @property

@@ -4,7 +4,8 @@ Layout (documented in ``docs/formats.md``, which is generated from the tables be
 
 - root attributes: ``relsph_version``, ``config`` (resolved YAML), ``dimension``, ``coordinates``
 - ``snapshots/NNNN``: attribute ``tau``; per-particle datasets, each with a ``units`` attribute
-- ``conservation``: one row per snapshot (resizable, appended as the run goes)
+- ``conservation``: one row per snapshot (resizable, appended as the run goes); with sources
+  also ``conservation/steps``, one row per time step
 - ``run``: attributes ``particles``, ``steps``, ``wall_seconds``, ``cpu_seconds``, ``threads``,
   ``status``
 """
@@ -25,6 +26,7 @@ __all__ = [
     "ROOT_ATTRIBUTES",
     "SNAPSHOT_DATASETS",
     "CONSERVATION_DATASETS",
+    "CONSERVATION_STEPS_DATASETS",
     "RUN_ATTRIBUTES",
     "position_units",
     "position_columns",
@@ -123,6 +125,12 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
         "status of the particle's last EoS inversion: 0 ok, 1 not converged, 2 outside the "
         "trusted domain (a physical solution, used), 3 invalid (0 for closed-form uncharged EoS)",
     ),
+    "frozen": Entry(
+        "N",
+        "1",
+        "runs with a freeze-out criterion: 1 once the particle has frozen out (crossed the threshold, "
+        "started below it, or was frozen out isolated), else 0",
+    ),
     "shear_stress": Entry(
         "N×10",
         "GeV/fm^3",
@@ -185,6 +193,19 @@ CONSERVATION_DATASETS: dict[str, Entry] = {
     "jet_energy": Entry("rows×jets", "GeV", "runs with jets: the energy each jet has left"),
 }
 
+CONSERVATION_STEPS_DATASETS: dict[str, Entry] = {
+    "tau": Entry("steps", "fm/c", "time of the row: the start of every time step and every snapshot (one row per time)"),
+    "energy": Entry("steps", "GeV", "total fluid energy, as conservation/energy"),
+    "longitudinal_work": Entry("steps", "GeV", "work of the longitudinal expansion so far, as conservation/longitudinal_work"),
+    "momentum": Entry("steps×D", "GeV", "total fluid momentum, as conservation/momentum"),
+    "deposited_energy": Entry(
+        "steps", "GeV", "energy the sources have given the fluid so far (cumulative): energy + "
+        "longitudinal_work - deposited_energy is conserved step by step"
+    ),
+    "deposited_momentum": Entry("steps×D", "GeV", "momentum the sources have given the fluid so far, like momentum"),
+    "jet_energy": Entry("steps×jets", "GeV", "runs with jets: the energy each jet has left"),
+}
+
 SOURCES_DATASETS: dict[str, Entry] = {
     "jet": Entry("M", "1", "jet index (two per di-jet, in the order of the config's sources)"),
     "tau": Entry("M", "fm/c", "time of the record (the start of every step, and every snapshot)"),
@@ -242,6 +263,15 @@ RUN_ATTRIBUTES: dict[str, Entry] = {
         "",
         "`running` while the run goes on, `ok` on success, `failed: <message>` after an "
         "engine error, `interrupted` after Ctrl-C",
+    ),
+    "frozen": Entry("int", "", "runs with a freeze-out criterion: particles frozen out at the end"),
+    "isolated": Entry(
+        "int", "", "runs with a freeze-out criterion: of those, the ones frozen out because no other "
+        "particle was left in their kernel support while above the threshold"
+    ),
+    "frozen_out": Entry(
+        "int", "", "runs with a freeze-out criterion: 1 if the run ended before time.tau_end because every "
+        "particle had frozen out (freezeout.stop_when_frozen)"
     ),
 }
 # ----------------------------------------------------------------------------------------------
@@ -406,6 +436,20 @@ class OutputWriter:
             ds.attrs["columns"] = _columns(key, self.coordinates)
         self._file.flush()
 
+    def write_conservation_steps(self, steps: Mapping[str, Any]) -> None:
+        """Write (or replace) ``conservation/steps``: the engine's per-step totals
+        (``Simulation.conservation_steps()``; runs with sources). Nothing for an empty table."""
+        if "steps" in self._conservation:
+            del self._conservation["steps"]
+        if not steps:
+            return
+        g = self._conservation.create_group("steps")
+        for key, arr in steps.items():
+            ds = g.create_dataset(key, data=np.asarray(arr, dtype=np.float64))
+            entry = CONSERVATION_STEPS_DATASETS.get(key)
+            ds.attrs["units"] = entry.units if entry is not None else "unknown"
+        self._file.flush()
+
     def write_sources(self, history: Mapping[str, Any], entries: Any) -> None:
         """Write (or replace) the ``sources`` group: the jets' records (``Simulation.source_history()``)
         and, as attributes, each source entry of the config (YAML)."""
@@ -460,7 +504,8 @@ def read_output(path: str | Path) -> dict[str, Any]:
 
     Returns a dict with the root attributes (``relsph_version``, ``config``, ``dimension``,
     ``coordinates``), ``snapshots`` (list in index order of dicts with ``name``, ``tau`` and
-    every dataset as an array), ``conservation`` (dict of arrays), ``run`` (dict of the run
+    every dataset as an array), ``conservation`` (dict of arrays), ``conservation_steps`` (the
+    per-step table of runs with sources, dict of arrays; empty otherwise), ``run`` (dict of the run
     attributes) and ``units`` (``{"snapshots": {...}, "conservation": {...}}`` as written).
     """
     p = Path(path)
@@ -492,9 +537,13 @@ def read_output(path: str | Path) -> dict[str, Any]:
         cons_units: dict[str, str] = {}
         conservation: dict[str, np.ndarray] = {}
         for key, ds in f["conservation"].items():
+            if isinstance(ds, h5py.Group):  # conservation/steps
+                continue
             conservation[key] = ds[()]
             cons_units[key] = str(_attr(ds.attrs.get("units", "")))
         out["conservation"] = conservation
+        steps = f["conservation"].get("steps")
+        out["conservation_steps"] = {key: ds[()] for key, ds in steps.items()} if steps is not None else {}
         out["run"] = {k: _attr(v) for k, v in f["run"].attrs.items()}
         out["units"] = {"snapshots": snap_units, "conservation": cons_units}
     return out
@@ -518,6 +567,8 @@ def formats_tables_markdown() -> str:
         _table("`snapshots/NNNN` attributes", SNAPSHOT_ATTRIBUTES, "attribute"),
         _table("`snapshots/NNNN` datasets (attribute `units` on each)", SNAPSHOT_DATASETS, "dataset"),
         _table("`conservation` datasets (attribute `units` on each)", CONSERVATION_DATASETS, "dataset"),
+        _table("`conservation/steps` datasets (runs with sources; attribute `units` on each; one row per "
+               "time step)", CONSERVATION_STEPS_DATASETS, "dataset"),
         _table("`run` attributes", RUN_ATTRIBUTES, "attribute"),
         _table("`freezeout` attributes (present when the config has a freezeout criterion)",
                FREEZEOUT_ATTRIBUTES, "attribute"),

@@ -25,6 +25,7 @@ __all__ = [
     "format_summary",
     "ProgressBar",
     "conservation_changes",
+    "step_energy_balance",
 ]
 
 #: Target interval between progress-bar updates (and between returns from the engine).
@@ -102,6 +103,16 @@ class RunResult:
     eos: str = ""
     #: particles per EoS ladder rung, per snapshot: {rung name: [count at each snapshot]}
     eos_rungs: dict[str, list[int]] = field(default_factory=dict)
+    #: freeze-out runs: particles frozen out at the end, and of those the ones frozen out because
+    #: they had no other particle left in their kernel support (``sim.frozen``, ``sim.isolated``)
+    frozen: int = 0
+    isolated: int = 0
+    #: True when the run ended before time.tau_end because every particle froze out
+    #: (``freezeout.stop_when_frozen``)
+    frozen_out: bool = False
+    #: runs with sources: the engine's per-step totals (``sim.conservation_steps()``), one row
+    #: per time step (and snapshot), cumulative; empty otherwise
+    conservation_steps: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _core_module() -> Any:
@@ -162,6 +173,7 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
         _set(s, "freezeout", cfg.freezeout.criterion)
         _set(s, "freezeout_value", cfg.freezeout.value)
         _set(s, "skip_dead", bool(cfg.freezeout.skip_dead))
+        _set(s, "stop_when_frozen", bool(cfg.freezeout.stop_when_frozen))
 
     shear = cfg.hydro.shear
     _set(s, "shear", bool(shear.on))
@@ -445,7 +457,7 @@ def run_simulation(
         rows.append(row)
 
     def run_attrs(status: str) -> None:
-        writer.set_run(
+        attrs: dict[str, Any] = dict(
             particles=particles,
             steps=int(sim.steps),
             wall_seconds=float(wall),
@@ -454,21 +466,28 @@ def run_simulation(
             regulated=int(getattr(sim, "regulated", 0)),
             status=status,
         )
+        if cfg.freezeout.criterion != "off":
+            attrs.update(frozen=int(sim.frozen), isolated=int(sim.isolated), frozen_out=bool(sim.finished))
+        writer.set_run(**attrs)
+
+    def finished() -> bool:  # the engine stopped because every particle froze out
+        return cfg.freezeout.stop_when_frozen and bool(sim.finished)
 
     status = "ok"
     try:
         try:
             run_attrs("running")
             record()
+            recorded_tau = float(sim.tau)
             chunk = 1
             for target in times:
-                while sim.tau < target:
+                while sim.tau < target and not finished():
                     w0, c0 = time.perf_counter(), time.process_time()
                     done = int(sim.advance(target, chunk))
                     dw = time.perf_counter() - w0
                     wall += dw
                     cpu += time.process_time() - c0
-                    if done <= 0 and sim.tau < target:
+                    if done <= 0 and sim.tau < target and not finished():
                         raise RunError(
                             f"relsph: run: the engine made no progress at tau={sim.tau:.6g} "
                             f"towards {target:.6g}"
@@ -479,7 +498,11 @@ def run_simulation(
                     chunk = max(1, min(MAX_CHUNK, want, 2 * chunk))
                     if bar is not None:
                         bar.update(float(sim.tau), int(sim.steps), float(sim.last_dt))
-                record()
+                if float(sim.tau) != recorded_tau:  # (a stop right after a snapshot has it already)
+                    record()
+                    recorded_tau = float(sim.tau)
+                if finished():
+                    break
         except core.EngineError as exc:
             status = f"failed: {' '.join(str(exc).split())}"
             raise RunError(str(exc)) from None
@@ -507,6 +530,7 @@ def run_simulation(
                     writer.write_freezeout(sim.freezeout_surface(), cfg.freezeout.criterion, cfg.freezeout.value)
                 if cfg.sources:
                     writer.write_sources(sim.source_history(), [src.model_dump(mode="json") for src in cfg.sources])
+                    writer.write_conservation_steps(sim.conservation_steps())
                 run_attrs(status)
         finally:
             writer.close()
@@ -545,6 +569,12 @@ def run_simulation(
         charges=list(cfg.hydro.charges),
         eos=cfg.eos.type,
         eos_rungs=eos_rungs,
+        frozen=int(sim.frozen) if cfg.freezeout.criterion != "off" else 0,
+        isolated=int(sim.isolated) if cfg.freezeout.criterion != "off" else 0,
+        frozen_out=finished(),
+        conservation_steps=(
+            {k: np.asarray(v) for k, v in sim.conservation_steps().items()} if cfg.sources else {}
+        ),
     )
 
 
@@ -601,6 +631,20 @@ def conservation_changes(conservation: dict[str, np.ndarray]) -> dict[str, Any]:
     return out
 
 
+def step_energy_balance(steps: dict[str, np.ndarray]) -> np.ndarray:
+    """Per row of the engine's per-step table (``RunResult.conservation_steps``):
+    E(tau) + work(tau) - E(tau0) - work(tau0) - (deposited(tau) - deposited(tau0)), relative to
+    E(tau0) + work(tau0) + deposited(tau) - deposited(tau0) (as ``energy_balance`` of
+    :func:`conservation_changes`). Empty without the table."""
+    energy = steps.get("energy")
+    if energy is None or len(energy) == 0:
+        return np.zeros(0)
+    total = np.asarray(energy, dtype=np.float64) + np.asarray(steps["longitudinal_work"], dtype=np.float64)
+    deposited = np.asarray(steps["deposited_energy"], dtype=np.float64)
+    gained = deposited - deposited[0]
+    return (total - total[0] - gained) / np.abs(total[0] + gained)
+
+
 def _fmt(x: float, spec: str = ".3e") -> str:
     return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
 
@@ -620,7 +664,8 @@ def format_summary(result: RunResult) -> str:
         f"relsph: run {result.status}",
         f"  particles            {result.particles}",
         f"  steps                {result.steps}",
-        f"  final {tname:<14} {result.tau:.4f} fm/c",
+        f"  final {tname:<14} {result.tau:.4f} fm/c"
+        + ("  (every particle had frozen out)" if result.frozen_out else ""),
         f"  wall time            {result.wall_seconds:.3f} s",
         f"  CPU time             {result.cpu_seconds:.3f} s",
         f"  threads              {result.threads}",
@@ -634,6 +679,14 @@ def format_summary(result: RunResult) -> str:
         lines.append(
             f"    E(tau) + work - E(tau0) - deposited   {_fmt(changes['energy_balance'], '+.3e')} (relative)"
         )
+        balance = step_energy_balance(result.conservation_steps)
+        if balance.size:
+            worst = int(np.argmax(np.abs(balance)))
+            tau_worst = float(result.conservation_steps["tau"][worst])
+            lines.append(
+                f"      largest over {balance.size} steps       {_fmt(float(balance[worst]), '+.3e')} "
+                f"(at {tname} = {tau_worst:.4g} fm/c)"
+            )
     for name, value in zip(axes, changes.get("momentum", [])):
         lines.append(f"    momentum {name:<6} / energy     {_fmt(value, '+.3e')}")
     lines.append(f"    entropy                      {_fmt(changes.get('entropy', math.nan), '+.3e')} (relative)")
@@ -666,5 +719,10 @@ def format_summary(result: RunResult) -> str:
             f"    causality (last snapshot)    {counts}",
             f"    regulator actions            {result.regulated}",
         ]
+    if result.frozen or result.frozen_out:
+        lines.append(
+            f"  frozen out           {result.frozen} of {result.particles} particles "
+            f"({result.isolated} of them isolated above the threshold)"
+        )
     lines.append(f"  output               {result.output} ({result.snapshots_written} snapshots)")
     return "\n".join(lines)

@@ -33,7 +33,8 @@ class RungeKutta {
   int order() const { return stages(); }
 
   /// Advances y from t by one step and returns the dt taken. Stage buffers are sized once and
-  /// reused, so the time loop does not allocate.
+  /// reused, so the time loop does not allocate. A choose_dt that returns exactly 0 cancels the
+  /// step after the first stage: y is left unchanged and 0 is returned.
   template <class Rhs, class ChooseDt>
   double step(double t, std::vector<double>& y, Rhs&& rhs, ChooseDt&& choose_dt) {
     const std::size_t n = y.size();
@@ -44,6 +45,7 @@ class RungeKutta {
     }
     rhs(t, y.data(), k_[0].data());
     const double dt = choose_dt(t);
+    if (dt == 0.0) return 0.0;  // choose_dt cancelled the step: y unchanged
     // a[i][j] (lower triangular), b, c for each method.
     static constexpr double a2[4][4] = {{0}, {1.0}, {0}, {0}};
     static constexpr double a3[4][4] = {{0}, {1.0}, {0.25, 0.25}, {0}};

@@ -72,6 +72,8 @@ struct Settings {
   double freezeout_value = 0.15;      ///< [GeV] or [GeV/fm^3]
   /// Stop evolving particles that have frozen out and have no live particle within reach.
   bool skip_dead = false;
+  /// End the run (advance() returns early) once every particle has frozen out.
+  bool stop_when_frozen = false;
 
   bool viscous() const { return shear || bulk; }
   bool charged() const { return !charges.empty(); }
@@ -140,6 +142,17 @@ class SimulationBase {
   virtual long regulated() const = 0;
   /// Particles not evolved in the last step (freeze-out with skip_dead).
   virtual long dead() const = 0;
+  /// Particles that have frozen out so far (crossed the threshold, started below it, or lost
+  /// every neighbour while above it); 0 without a freeze-out criterion.
+  virtual long frozen() const = 0;
+  /// Of those, the ones frozen out because no other particle was left inside their kernel
+  /// support while they were still above the threshold (their element is taken where they were).
+  virtual long isolated() const = 0;
+  /// True once the run has ended because every particle froze out (Settings::stop_when_frozen).
+  virtual bool finished() const = 0;
+  /// Runs with sources: the conserved and deposited totals at the start of every step and at
+  /// every conservation() call (one row per time, cumulative; fields as in conservation()).
+  virtual std::vector<Conservation> conservation_steps() const = 0;
   /// Steps until tau == tau_target exactly, or max_steps steps; returns the steps taken.
   virtual long advance(double tau_target, long max_steps) = 0;
 

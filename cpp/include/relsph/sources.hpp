@@ -21,7 +21,10 @@
 ///       dE/dl = (s(x_jet)/s0) dE/dl|0,
 ///   s(x_jet) = sum_b V_b s_b W(x_jet - x_b; h) and T(x_jet) = sum_b V_b T_b W(x_jet - x_b; h)
 ///   SPH-interpolated with the FLUID's kernel (h, h_eta, the factorised form in (3+1)D Milne).
-///   The jet energy E is a global of the state vector, integrated with the fluid.
+///   The jet energy E is a global of the state vector, integrated with the fluid. With a
+///   freeze-out criterion the medium is the fluid that has not frozen out (SourceInput::frozen):
+///   fluid outside the freeze-out surface, even if re-heated, neither slows the jet nor receives
+///   its deposit, so deposition stops once the jet leaves the hydrodynamic medium (§8).
 /// * FileDeposit: an amount (dE, dp, dn_X) at a fixed point (tau_k, x, y, eta|z), released at
 ///   the constant rate (dE, dp, dn)/duration over the window [tau_k, tau_k + duration).
 ///
@@ -159,6 +162,10 @@ struct SourceInput {
   const double* sigma_star = nullptr;  ///< sigma* (J gamma sigma)
   const double* entropy_density = nullptr;  ///< rest frame s [1/fm^3]
   const double* temperature = nullptr;      ///< T [1/fm]
+  /// Jets only: particles that have frozen out (1) are no longer part of the medium a jet
+  /// couples to: they enter neither s(x_jet), T(x_jet) nor the deposition weights. Null: all
+  /// particles are medium (no freeze-out criterion). File deposits ignore it.
+  const std::uint8_t* frozen = nullptr;
   double h = 0.1;       ///< fluid smoothing length [fm]
   double h_eta = 0.1;   ///< fluid longitudinal smoothing length (Milne (3+1)D) [1]
 };
