@@ -1,6 +1,7 @@
 """freezeout.skip_dead (issue 7): particles that have frozen out and have no unfrozen particle
-within reach stop being evolved. The live fluid and the freeze-out surface barely change (a dead
-particle that a live one reaches again comes back with its state from the time it died)."""
+within reach stop being evolved as fluid and stream freely. The live fluid and the freeze-out
+surface barely change (a dead particle that a live one reaches again comes back with the state it
+had when it died, where free streaming has taken it)."""
 
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ def test_skip_dead_keeps_the_surface(run_hydro: Any) -> None:
             surfaces[skip] = f["freezeout/position"][()]
     a, b = surfaces[False], surfaces[True]
     assert a.shape == b.shape and a.shape[0] > 1000  # every particle crossed once
-    # crossing times (sorted) agree: measured 6.9e-4 fm/c at most
+    # crossing times (sorted) agree: measured 2.4e-5 fm/c at most (6.9e-4 while dead particles
+    # stood still instead of streaming freely)
     assert np.max(np.abs(np.sort(a[:, 0]) - np.sort(b[:, 0]))) < 3e-3
     # while some fluid was still hot, the ones at rest were counted as dead
     mid = {skip: run.at(1.2) for skip, run in runs.items()}

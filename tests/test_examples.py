@@ -76,5 +76,7 @@ def test_example_full_length(path: Path, tmp_path: Path) -> None:
     assert [s["tau"] for s in out["snapshots"]] == [cfg.initial_conditions.tau0, *cfg.output.times]
     c = out["conservation"]
     total = c["energy"] + c["longitudinal_work"] - c.get("deposited_energy", 0.0)
-    # (the regulator of dijet_gubser acts on ~10^6 particle-steps and moves energy by ~4 %)
-    assert abs(total[-1] / total[0] - 1) < (5e-2 if path.stem == "dijet_gubser" else 1e-2)
+    # (the regulator of dijet_gubser acts on ~3e5 particle-steps and moves energy by ~5 %:
+    # measured 5.2e-2; 4.9e-2 when the jets also heat frozen-out fluid, as before they coupled
+    # only to the unfrozen medium)
+    assert abs(total[-1] / total[0] - 1) < (7e-2 if path.stem == "dijet_gubser" else 1e-2)

@@ -72,7 +72,8 @@ def test_layout_and_units(tiny_run: tuple[Any, Any, dict[str, Any]]) -> None:
         assert taus == [1.0, 1.02, 1.04]
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
-            assert set(g) == set(SNAPSHOT_DATASETS) - set(VISCOUS_DATASETS) - {"diffusion_current"}  # an ideal run
+            # an ideal run without diffusion or a freeze-out criterion
+            assert set(g) == set(SNAPSHOT_DATASETS) - set(VISCOUS_DATASETS) - {"diffusion_current", "frozen"}
             for key, ds in g.items():
                 expected = "fm, fm" if key == "position" else SNAPSHOT_DATASETS[key].units
                 assert ds.attrs["units"] == expected, key
@@ -92,7 +93,7 @@ def test_layout_and_units(tiny_run: tuple[Any, Any, dict[str, Any]]) -> None:
         assert c["momentum"].shape == (3, 2)
         np.testing.assert_array_equal(c["tau"][()], taus)
         run = f["run"].attrs
-        assert set(run) == set(RUN_ATTRIBUTES)
+        assert set(run) == set(RUN_ATTRIBUTES) - {"frozen", "isolated", "frozen_out"}  # (no freeze-out criterion)
         assert run["status"] == "ok"
         assert run["particles"] == 441 and run["steps"] == 4 and run["threads"] == 1
         assert run["regulated"] == 0
@@ -173,10 +174,10 @@ def test_viscous_layout_units_and_summary(tmp_path: Path) -> None:
     with h5py.File(result.output, "r") as f:
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
-            missing = set(SNAPSHOT_DATASETS) - set(g) - {"diffusion_current"}
+            missing = set(SNAPSHOT_DATASETS) - set(g) - {"diffusion_current", "frozen"}
             if missing:
                 pytest.fail(f"viscous snapshot {name} lacks {sorted(missing)}")
-            assert set(g) == set(SNAPSHOT_DATASETS) - {"diffusion_current"}
+            assert set(g) == set(SNAPSHOT_DATASETS) - {"diffusion_current", "frozen"}
             for key, ds in g.items():
                 expected = "fm, fm" if key == "position" else SNAPSHOT_DATASETS[key].units
                 assert ds.attrs["units"] == expected, key

@@ -289,7 +289,8 @@ void register_simulation(py::module_& m) {
       .def_property_readonly("frozen", [](const PySimulation& s) { return s.impl->frozen(); },
                              "Particles frozen out so far (crossed, started below, or isolated above the threshold).")
       .def_property_readonly("isolated", [](const PySimulation& s) { return s.impl->isolated(); },
-                             "Particles frozen out because no other particle was left in their kernel support.")
+                             "Particles frozen out above the threshold because isolated from the live fluid (the other "
+                             "unfrozen particles weighed less in their kernel than they do).")
       .def_property_readonly("finished", [](const PySimulation& s) { return s.impl->finished(); },
                              "True once the run ended because every particle froze out (stop_when_frozen).")
       .def_property_readonly("dimension", [](const PySimulation& s) { return s.impl->dimension(); })

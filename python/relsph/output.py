@@ -266,8 +266,9 @@ RUN_ATTRIBUTES: dict[str, Entry] = {
     ),
     "frozen": Entry("int", "", "runs with a freeze-out criterion: particles frozen out at the end"),
     "isolated": Entry(
-        "int", "", "runs with a freeze-out criterion: of those, the ones frozen out because no other "
-        "particle was left in their kernel support while above the threshold"
+        "int", "", "runs with a freeze-out criterion: of those, the ones frozen out above the threshold "
+        "because they were isolated from the live fluid (the other unfrozen particles weighed less in their "
+        "kernel than they do; docs/config.md, freezeout)"
     ),
     "frozen_out": Entry(
         "int", "", "runs with a freeze-out criterion: 1 if the run ended before time.tau_end because every "

@@ -104,7 +104,7 @@ class RunResult:
     #: particles per EoS ladder rung, per snapshot: {rung name: [count at each snapshot]}
     eos_rungs: dict[str, list[int]] = field(default_factory=dict)
     #: freeze-out runs: particles frozen out at the end, and of those the ones frozen out because
-    #: they had no other particle left in their kernel support (``sim.frozen``, ``sim.isolated``)
+    #: they were isolated from the live fluid above the threshold (``sim.frozen``, ``sim.isolated``)
     frozen: int = 0
     isolated: int = 0
     #: True when the run ended before time.tau_end because every particle froze out

@@ -145,8 +145,9 @@ class SimulationBase {
   /// Particles that have frozen out so far (crossed the threshold, started below it, or lost
   /// every neighbour while above it); 0 without a freeze-out criterion.
   virtual long frozen() const = 0;
-  /// Of those, the ones frozen out because no other particle was left inside their kernel
-  /// support while they were still above the threshold (their element is taken where they were).
+  /// Of those, the ones frozen out above the threshold because they were isolated from the live
+  /// fluid: the other unfrozen particles weighed less in their kernel than they do (their
+  /// element is taken where they were).
   virtual long isolated() const = 0;
   /// True once the run has ended because every particle froze out (Settings::stop_when_frozen).
   virtual bool finished() const = 0;
