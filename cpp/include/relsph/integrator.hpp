@@ -60,6 +60,8 @@ class RungeKutta {
   /// Advances y from t by one step and returns the dt taken. If an evaluation throws, y holds
   /// the stage it was evaluated at. The registers are sized once and reused (no allocation in
   /// the time loop).
+  /// A choose_dt that returns exactly 0 cancels the step after the first evaluation: y is left
+  /// unchanged and 0 is returned.
   template <class Rhs, class ChooseDt>
   double step(double t, std::vector<double>& y, Rhs&& rhs, ChooseDt&& choose_dt) {
     const std::size_t n = y.size();
@@ -71,6 +73,7 @@ class RungeKutta {
       double* k0 = registers_[0].data();
       rhs(t, yw, k0);
       const double dt = choose_dt(t);
+      if (dt == 0.0) return 0.0;  // cancelled: y unchanged
 #pragma omp parallel for simd if (nn > 8 * kParallelMin)
       for (long long q = 0; q < nn; ++q) yw[q] += dt * k0[q];
       rhs(t + dt, yw, k);
@@ -82,6 +85,7 @@ class RungeKutta {
     double* y0 = registers_[0].data();
     rhs(t, yw, k);
     const double dt = choose_dt(t);
+    if (dt == 0.0) return 0.0;  // cancelled: y unchanged
     if (method_ == RKMethod::RK3) {
 #pragma omp parallel for simd if (nn > 8 * kParallelMin)
       for (long long q = 0; q < nn; ++q) {
