@@ -8,12 +8,14 @@ _core*.so copied in, e.g. of an older commit) the two builds are run
 alternately, --repeat times each, so that the load of the shared machine hits both alike, and
 the medians are compared; --sort adds this build with sph.sort_particles on (a shuffled-free
 lattice input, sorted along a Morton curve by the engine); --skins runs this build once per
-sph.skin value instead, --correction adds it with sph.gradient_correction on.
+sph.skin value instead, --correction adds it with sph.gradient_correction on, --deconvolution
+with sph.gradient_correction and sph.gradient_deconvolution on.
 
 Run by hand:
     .venv/bin/python benchmarks/step_cost.py [--particles 100000] [--steps 10] [--repeat 5]
                                              [--baseline FOLDER] [--sort]
                                              [--skins 0.1,0.2,0.3,0.5] [--correction]
+                                             [--deconvolution]
 writes benchmarks/results/step_cost.json.
 """
 
@@ -45,7 +47,7 @@ def _load_core(package_dir: str | None):
 
 
 def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort: bool, shuffle: bool = False,
-             skin: float | None = None, correction: bool = False) -> dict:
+             skin: float | None = None, correction: bool | str = False) -> dict:
     import numpy as np
 
     core = _load_core(core_path)
@@ -60,8 +62,9 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
         s.max_inverse_reynolds = 5.0
     if skin is not None:
         s.skin = skin
-    if correction:
+    if correction:  # True, or "deconvolved" for the linear correction plus the deconvolution step
         s.gradient_correction = True
+        s.gradient_deconvolution = correction == "deconvolved"
     if sort and hasattr(s, "sort_particles"):
         s.sort_particles = True
     half = round(spacing * np.sqrt(particles) / 2 / spacing)
@@ -101,6 +104,9 @@ def main() -> None:
     parser.add_argument("--shuffle", action="store_true", help="hand the particles over in a random order")
     parser.add_argument("--correction", action="store_true",
                         help="also this build with sph.gradient_correction on (named corrected; viscous case)")
+    parser.add_argument("--deconvolution", action="store_true",
+                        help="also this build with sph.gradient_correction and gradient_deconvolution on "
+                        "(named deconvolved; viscous case)")
     parser.add_argument("--skins", default=None,
                         help="comma-separated sph.skin values: this build once per skin (named skin=VALUE)")
     parser.add_argument("--output", type=Path, default=ROOT / "benchmarks" / "results" / "step_cost.json")
@@ -118,6 +124,8 @@ def main() -> None:
         builds["sorted"] = (None, True, None, False)
     if args.correction:
         builds["corrected"] = (None, False, None, True)
+    if args.deconvolution:
+        builds["deconvolved"] = (None, False, None, "deconvolved")
     if args.baseline:
         builds["baseline"] = (args.baseline, False, None, False)
     env = dict(os.environ, OMP_NUM_THREADS="1")

@@ -46,7 +46,11 @@ def vgcc_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, HydroRun]:
     return {
         "B": run_input("gubser_charges.yaml", folder),
         "BSQ": run_input("gubser_charges_bsq.yaml", folder),
-        "BSQ_corrected": run_input("gubser_charges_bsq.yaml", folder / "corrected", ["sph.gradient_correction=true"]),
+        "BSQ_plain": run_input(
+            "gubser_charges_bsq.yaml",
+            folder / "plain",
+            ["sph.gradient_correction=false", "sph.gradient_deconvolution=false"],
+        ),
     }
 
 
@@ -82,34 +86,36 @@ def vgcc_errors(run: HydroRun, case: str, tau: float) -> dict[str, float]:
 @pytest.mark.parametrize("tau", [1.5, 2.0])
 def test_vgcc_against_semi_analytic(vgcc_runs: dict[str, HydroRun], case: str, tau: float) -> None:
     err = vgcc_errors(vgcc_runs[case], case, tau)
-    # measured (both cases alike): tau 1.5: T 0.11 %, mu 0.11 %, n_B 0.37 %, u^x 0.17 %, pi^xx 1.8 %
-    #                              tau 2.0: T 0.26 %, mu 0.27 %, n_B 0.75 %, u^x 0.26 %, pi^xx 3.3 %
-    # (pi^xx at tau = 2 misses the 2 % aim of issue 4; the same as without charges, see
-    # docs/validation.md: the SPH velocity gradients on the stretched particle set)
+    # measured as shipped (sph.gradient_correction and gradient_deconvolution on; both cases
+    # alike): tau 1.5: T 0.11 %, mu 0.11 %, n 0.38 %, u^x 0.17 %, pi^xx 1.0 %
+    #         tau 2.0: T 0.25 %, mu 0.26 %, n 0.73 %, u^x 0.24 %, pi^xx 1.7 %
     for key, value in err.items():
-        bound = (0.02 if tau == 1.5 else 0.036) if key == "pi_xx" else 0.01
+        bound = 0.02 if key == "pi_xx" else 0.01
         assert value < bound, (key, err)
 
 
 @pytest.mark.slow
-def test_vgcc_gradient_correction(vgcc_runs: dict[str, HydroRun]) -> None:
-    """sph.gradient_correction (linear-exact gradients in the relaxation equations): pi^xx of the
-    three-charge VGCC run within 2 % at tau = 1.5 and 2.5 % at tau = 2, the rest unchanged,
-    charges exact and energy conserved as without it."""
-    run = vgcc_runs["BSQ_corrected"]
-    # measured: tau 1.5: pi^xx 1.18 % (1.78 % without); tau 2.0: 2.25 % (3.27 % without);
-    # T 0.26 %, mu 0.27 %, n 0.75 %, u^x 0.24 % at tau 2, as without
-    for tau, bound in ((1.5, 0.014), (2.0, 0.025)):
+def test_vgcc_gradient_options(vgcc_runs: dict[str, HydroRun]) -> None:
+    """What the shipped gradient options buy: the linear-exact gradient with one deconvolution
+    step in the relaxation equations halves the pi^xx error of the plain SPH gradient, leaves
+    the rest as it is, keeps the charges exact and the energy conserved as without them."""
+    run = vgcc_runs["BSQ"]
+    # measured pi^xx with / without: 0.97 / 1.78 % (tau 1.5), 1.67 / 3.27 % (tau 2);
+    # T, mu, n, u^x within 5 % of their values without
+    for tau in (1.5, 2.0):
         err = vgcc_errors(run, "BSQ", tau)
-        plain = vgcc_errors(vgcc_runs["BSQ"], "BSQ", tau)
-        assert err["pi_xx"] < bound and err["pi_xx"] < 0.75 * plain["pi_xx"], (tau, err, plain)
+        plain = vgcc_errors(vgcc_runs["BSQ_plain"], "BSQ", tau)
+        assert err["pi_xx"] < 0.6 * plain["pi_xx"], (tau, err, plain)
         for key in err:
             if key != "pi_xx":
                 assert err[key] < max(1.05 * plain[key], 1e-3), (key, err, plain)
     charges = run.conservation["charges"]
     np.testing.assert_allclose(charges, np.broadcast_to(charges[0], charges.shape), rtol=1e-13, atol=0)
-    total = run.conservation["energy"] + run.conservation["longitudinal_work"]
-    assert np.max(np.abs(total / total[0] - 1)) < 5e-5  # measured 2.2e-5 (1.4e-5 without)
+    drift = {}
+    for name in ("BSQ", "BSQ_plain"):
+        total = vgcc_runs[name].conservation["energy"] + vgcc_runs[name].conservation["longitudinal_work"]
+        drift[name] = np.max(np.abs(total / total[0] - 1))
+    assert drift["BSQ"] < 5e-5 and drift["BSQ"] < 2 * drift["BSQ_plain"], drift  # measured 2.3e-5 / 1.4e-5
 
 
 @pytest.mark.slow

@@ -171,6 +171,8 @@ def gubser_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, HydroRun]
     corrected = gubser_config(*GUBSER_RESOLUTIONS["fine"])
     corrected["sph"]["gradient_correction"] = True
     runs["fine_corrected"] = run_config(corrected, folder / "fine_corrected.h5")
+    corrected["sph"]["gradient_deconvolution"] = True
+    runs["fine_deconvolved"] = run_config(corrected, folder / "fine_deconvolved.h5")
     return runs
 
 
@@ -234,6 +236,23 @@ def test_viscous_gubser_gradient_correction(gubser_runs: dict[str, HydroRun]) ->
         total = run.conservation["energy"] + run.conservation["longitudinal_work"]
         drift[name] = np.max(np.abs(total / total[0] - 1))
     assert drift["corrected"] < 1.2 * drift["plain"] and drift["corrected"] < 3e-5, drift  # measured 1.33e-5 / 1.28e-5
+
+
+@pytest.mark.slow
+def test_viscous_gubser_gradient_deconvolution(gubser_runs: dict[str, HydroRun]) -> None:
+    """sph.gradient_deconvolution: one van Cittert step on the corrected gradient removes its
+    O(h^2) smoothing error (G - sum_b V_b W_ab (G_b - G_a)); pi^xx then meets 2 % at tau = 2 fm
+    at spacing 0.05 / h 0.1, T and u^x stay as they are and energy is conserved as before."""
+    corrected, deconvolved = gubser_runs["fine_corrected"], gubser_runs["fine_deconvolved"]
+    # measured pi^xx: 1.20 -> 1.00 % (tau 1.5), 2.19 -> 1.67 % (tau 2); tau^2 pi^etaeta
+    # 0.54 -> 0.35 %, 0.74 -> 0.51 %; T 0.25 %, u^x 0.26 % at tau 2 (unchanged)
+    for tau, bound in ((1.5, 0.012), (2.0, 0.02)):
+        c, d = gubser_errors(corrected, tau), gubser_errors(deconvolved, tau)
+        assert d["pi_xx"] < bound and d["pi_xx"] < 0.9 * c["pi_xx"], (tau, c, d)
+        assert d["pi_etaeta"] < 0.8 * c["pi_etaeta"], (tau, c, d)
+        assert d["T"] < 1.05 * c["T"] and d["ux"] < 1.05 * c["ux"], (tau, c, d)
+    total = deconvolved.conservation["energy"] + deconvolved.conservation["longitudinal_work"]
+    assert np.max(np.abs(total / total[0] - 1)) < 3e-5  # measured 1.4e-5
 
 
 @pytest.mark.slow

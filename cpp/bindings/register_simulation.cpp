@@ -133,6 +133,7 @@ void register_simulation(py::module_& m) {
       .def_readwrite("h_eta", &Settings::h_eta)
       .def_readwrite("skin", &Settings::skin)
       .def_readwrite("gradient_correction", &Settings::gradient_correction)
+      .def_readwrite("gradient_deconvolution", &Settings::gradient_deconvolution)
       .def_readwrite("sort_particles", &Settings::sort_particles)
       .def_readwrite("integrator", &Settings::integrator)
       .def_readwrite("dt", &Settings::dt)

@@ -491,6 +491,8 @@ class Simulation final : public SimulationBase {
     add("particles.velocity_gradient", P.velocity_gradient);
     add("particles.momentum_flux", P.momentum_flux);
     add("particles.gradient_correction", P.gradient_correction);
+    add("gradient_deconvolution.residual", deconvolution_);
+    add("gradient_deconvolution.usable", correction_usable_);
     add("particles.tau_pi", P.tau_pi);
     add("particles.tau_Pi", P.tau_Pi);
     add("particles.expansion_rate", P.expansion_rate);
@@ -747,6 +749,8 @@ class Simulation final : public SimulationBase {
     if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
       particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
+    const bool deconvolve = correct && settings_.gradient_deconvolution;
+    if (deconvolve) correction_usable_.resize(n);
     if constexpr (!Viscous) pair_factors_.resize(idx.size() * Kernel::gradient_factors);
     double* out[kMaxPairFields];
     out[0] = sig;
@@ -872,6 +876,7 @@ class Simulation final : public SimulationBase {
           // production, whose pairing with the stress divergence keeps energy conserved.
           const double det = L.determinant();
           const bool usable = std::isfinite(det) && det > kMinCorrectionDeterminant;
+          if (deconvolve) correction_usable_[a] = usable;
           const Eigen::Matrix<double, D, D> G = usable ? Eigen::Matrix<double, D, D>(A * L.inverse()) : A;
           for (int i = 0; i < D; ++i)
             for (int j = 0; j < D; ++j) lgrad[(i * D + j) * n + a] = G(i, j) * inv_sum * (j == kEta ? inv_tau : 1.0);
@@ -879,7 +884,58 @@ class Simulation final : public SimulationBase {
         for (int i = 0; i < D; ++i)
           for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] *= inv_sum * (j == kEta ? inv_tau : 1.0);
       }
+      if (deconvolve) deconvolve_gradient(pos, lgrad, skip);
     }
+  }
+
+  /// sph.gradient_deconvolution: one van Cittert step on the corrected velocity gradient G.
+  /// An SPH gradient is the gradient of the kernel-smoothed field, G = grad u + (1/2) M : grad
+  /// grad (grad u) + O(h^4) with M the kernel's second-moment tensor, and the smoothing residual
+  /// R_a = sum_b V_b W_ab (G_b - G_a) (V = nu/sigma*) estimates that same error, so G - R is the
+  /// gradient to O(h^4) where the particle set is smooth (one iteration of approximate
+  /// deconvolution, Stolz & Adams, Phys. Fluids 11 (1999) 1699). Only W enters, so every kernel
+  /// shape works (also the factorised Milne (3+1)D one). Applied where the linear correction
+  /// was (correction_usable_): at a free edge R has a first-order part and is left out.
+  void deconvolve_gradient(const double* const* pos, double* G, const std::uint8_t* skip) {
+    const Index n = particles_.size();
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
+    const double* nu = particles_.weight.data();
+    const double* sig = particles_.sigma_star.data();
+    constexpr int F = D * D;
+    deconvolution_.resize(static_cast<std::size_t>(F) * n);
+    double* out[kMaxPairFields];
+    for (int m = 0; m < F; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
+    symmetric_pass(F, out, [&](Index lo, Index hi, double* const* acc) {
+      for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) continue;  // a dead row: its pairs feed dead particles only
+        double xa[D], Ga[F], row[F] = {};
+        for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
+        for (int m = 0; m < F; ++m) Ga[m] = G[static_cast<std::size_t>(m) * n + a];
+        const double Va = nu[a] / sig[a];
+        PairBlock block;
+        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
+          const int count = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
+          kernel_block(pos, xa, idx.data() + p0, count, block);
+          for (int t = 0; t < count; ++t) {
+            const double W = block.W[t];
+            if (W == 0.0) continue;
+            const Index b = idx[p0 + t];
+            const double wb = nu[b] / sig[b] * W, wa = Va * W;
+            for (int m = 0; m < F; ++m) {
+              const double d = G[static_cast<std::size_t>(m) * n + b] - Ga[m];
+              row[m] += wb * d;
+              acc[m][b] -= wa * d;
+            }
+          }
+        }
+        for (int m = 0; m < F; ++m) acc[m][a] += row[m];
+      }
+    });
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a)
+      if (correction_usable_[a] && !(skip && skip[a]))
+        for (int m = 0; m < F; ++m) G[static_cast<std::size_t>(m) * n + a] -= out[m][a];
   }
 
   /// Rest-frame densities and the EoS per particle (visited once, never per pair); viscous
@@ -2175,6 +2231,8 @@ class Simulation final : public SimulationBase {
   std::vector<Conservation> step_totals_;  ///< runs with sources: the per-step totals
   std::vector<double> totals_scratch_;  ///< per-particle terms of totals()
   std::vector<double> live_weight_;     ///< freeze-out runs: sum over other unfrozen b of nu_b W_ab
+  std::vector<double> deconvolution_;   ///< sph.gradient_deconvolution: smoothing residual, D*D n
+  std::vector<std::uint8_t> correction_usable_;  ///< sph.gradient_deconvolution: linear correction applied
   std::vector<SurfaceElement> elements_;
   std::vector<Index> crossing_;                 ///< scratch of detect_crossings
   std::vector<unsigned char> crossing_wanted_;  ///< scratch of detect_crossings

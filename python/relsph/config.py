@@ -300,8 +300,21 @@ class SPHConfig(_Section):
     gradient_correction: bool = Field(
         False,
         description="viscous runs: velocity gradients exact for linear flow on a distorted particle "
-        "set, in the relaxation equations (more accurate pi, +19 % CPU; docs/validation.md)",
+        "set, in the relaxation equations (more accurate pi, +16 % CPU; docs/validation.md)",
     )
+    gradient_deconvolution: bool = Field(
+        False,
+        description="with gradient_correction: one van Cittert deconvolution step that removes the "
+        "O(h^2) smoothing error of the corrected gradient (docs/validation.md)",
+    )
+
+    @model_validator(mode="after")
+    def _deconvolution_needs_correction(self) -> "SPHConfig":
+        if self.gradient_deconvolution and not self.gradient_correction:
+            raise _Problem(
+                "sph.gradient_deconvolution acts on the corrected gradient: it needs sph.gradient_correction: true"
+            )
+        return self
 
 
 class TimeConfig(_Section):

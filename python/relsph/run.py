@@ -154,6 +154,7 @@ def make_settings(cfg: RunConfig, core: Any = None) -> Any:
         s.h_eta = float(cfg.sph.h_eta)
     s.skin = float(cfg.sph.skin)
     _set(s, "gradient_correction", bool(cfg.sph.gradient_correction))
+    _set(s, "gradient_deconvolution", bool(cfg.sph.gradient_deconvolution))
     if cfg.sph.sort_particles:
         _set(s, "sort_particles", True)
     s.integrator = cfg.time.integrator

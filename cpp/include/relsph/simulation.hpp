@@ -25,11 +25,14 @@ struct Settings {
   double h_eta = 0.1;   ///< longitudinal smoothing length in eta_s (Milne only)
   double skin = 0.05;   ///< neighbour-list skin, fraction of the support radius (docs/performance.md)
   /// Viscous runs: velocity gradients exact for linear flow on any particle arrangement
-  /// (G = A L^{-1}, src/simulation.cpp density pass) instead of the plain difference form.
-  /// More accurate shear stress on a distorted particle set, but the gradient is then no
-  /// longer the adjoint of the pair-antisymmetric stress divergence, so the total energy of a
-  /// viscous run is conserved less well (docs/validation.md). Off by default.
+  /// (G = A L^{-1}, src/simulation.cpp density pass) in the relaxation equations of pi and Pi
+  /// (and the theta, sigma diagnostics). The entropy production keeps the plain difference
+  /// form, the adjoint of the pair-antisymmetric stress divergence, so energy conservation is
+  /// unchanged (docs/validation.md). Off by default (+16 % per viscous step).
   bool gradient_correction = false;
+  /// With gradient_correction: one van Cittert deconvolution step on G, removing its O(h^2)
+  /// smoothing error (deconvolve_gradient in src/simulation.cpp). Off by default.
+  bool gradient_deconvolution = false;
   /// Reorder the particles along a Morton curve at initialise (neighbours near in memory).
   /// Inputs and outputs keep the user's order (snapshots are returned in it); only the engine's
   /// storage (Simulation.view, particle_id) is in the sorted order.
