@@ -530,7 +530,8 @@ class Simulation final : public SimulationBase {
                                    "sound_speed_squared"};
     if (Charged) names.insert(names.end(), {"specific_charge", "charge_density"});
     if (ceos_) names.push_back("chemical_potential");
-    if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved"});
+    if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved", "velocity_gradient"});
+    if (Viscous && settings_.gradient_correction) names.push_back("relaxation_velocity_gradient");
     return names;
   }
 
@@ -547,6 +548,13 @@ class Simulation final : public SimulationBase {
     if (ceos_ && name == "chemical_potential") return {particles_.chemical_potential.data(), n, 3, n};
     if (Viscous && name == "bulk_pressure") return {L.bulk(y), n, 1, n};
     if (Viscous && name == "shear_evolved") return {L.shear(y, 0), n, kShear, n};
+    // Velocity gradients of the last evaluation, component i D + j = d_j u^i (spatial
+    // coordinate axes, the eta column divided by tau, u^eta as tau u^eta): the plain difference
+    // form (entropy production) and the one the relaxation equations use (gradient_correction,
+    // with gradient_deconvolution).
+    if (Viscous && name == "velocity_gradient") return {particles_.velocity_gradient.data(), n, D * D, n};
+    if (Viscous && settings_.gradient_correction && name == "relaxation_velocity_gradient")
+      return {particles_.gradient_correction.data(), n, D * D, n};
     auto one = [&](std::vector<double>& v) { return FieldView{v.data(), n, 1, n}; };
     if (name == "weight") return one(particles_.weight);
     if (name == "sigma_star") return one(particles_.sigma_star);
