@@ -17,10 +17,13 @@ import json
 import multiprocessing as mp
 import platform
 import resource
+import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from scenes import gubser_lattice  # noqa: E402
 
 
 def _rss_mb() -> float:
@@ -47,15 +50,8 @@ def _job(job: dict) -> dict:
             s.shear, s.eta_over_s = True, 0.2
             s.tau_pipi_ratio = s.lambda_piPi_ratio = s.phi7_ratio = 0.0
             s.vorticity = False
-        extent = spacing * np.sqrt(job["particles"]) / 2
-        g = np.arange(-round(extent / spacing), round(extent / spacing) + 1) * spacing
-        X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
-        r = np.hypot(X, Y)
-        ur = np.sinh(np.arctanh(2 * r / (2 + r * r)))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            u = np.c_[np.where(r > 0, ur * X / r, 0), np.where(r > 0, ur * Y / r, 0)]
-        T = 0.1973269804 * 1.2 * 2 ** (2 / 3) / (1 + 2 * (1 + r * r) + (1 - r * r) ** 2) ** (1 / 3)
-        pos, vol, field, values = np.c_[X, Y], np.full(X.size, spacing**2), "temperature", T
+        pos, u, vol, values = gubser_lattice(job["particles"], spacing)
+        field = "temperature"
     else:  # 3D Cartesian blob
         spacing = job["spacing"]
         s.dimension, s.coordinates, s.h, s.tau0 = 3, "cartesian", 2 * spacing, 0.0

@@ -32,6 +32,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from scenes import gubser_lattice  # noqa: E402
 
 
 def _load_core(package_dir: str | None):
@@ -67,20 +69,12 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
         s.gradient_deconvolution = correction == "deconvolved"
     if sort and hasattr(s, "sort_particles"):
         s.sort_particles = True
-    half = round(spacing * np.sqrt(particles) / 2 / spacing)
-    g = np.arange(-half, half + 1) * spacing
-    X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
-    r = np.hypot(X, Y)
-    ur = np.sinh(np.arctanh(2 * r / (2 + r * r)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.c_[np.where(r > 0, ur * X / r, 0), np.where(r > 0, ur * Y / r, 0)]
-    T = 0.1973269804 * 1.2 * 2 ** (2 / 3) / (1 + 2 * (1 + r * r) + (1 - r * r) ** 2) ** (1 / 3)
-    pos = np.c_[X, Y]
+    pos, u, vol, T = gubser_lattice(particles, spacing)
     if shuffle:  # the lattice handed over in a random order (as from a sampled initial state)
-        order = np.random.default_rng(1).permutation(X.size)
+        order = np.random.default_rng(1).permutation(len(T))
         pos, u, T = (np.ascontiguousarray(v[order]) for v in (pos, u, T))
     sim = core.Simulation(s)
-    sim.initialise(pos, u, np.full(X.size, spacing**2), "temperature", T)
+    sim.initialise(pos, u, vol, "temperature", T)
     sim.advance(sim.tau + 1e-3, 1)
     steps0, phases0 = sim.steps, dict(sim.timings())
     t0 = time.perf_counter()

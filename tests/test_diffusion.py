@@ -27,8 +27,10 @@ HBARC = 0.1973269804
 C_EOS = 4.6332309550
 
 
-def gaussian_run(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, t_end: float = 2.0,
-                 milne: bool = False) -> tuple[Any, dict, dict, float, float]:
+def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, milne: bool = False,
+                    velocity: float = 0.0, extent: tuple[float, float] = (-4.0, 4.0)) -> tuple[Any, Any]:
+    """A 1D uniform medium at T = 0.3 GeV (moving at `velocity`) with a small baryon Gaussian,
+    mu_B/T = 0.01 exp(-x^2 / 2 w^2), w = 0.5 fm, and diffusion kappa/T^2, tau_V = C_tau/T."""
     s = _core.Settings()
     s.dimension = 1
     s.coordinates = "milne" if milne else "cartesian"
@@ -40,13 +42,19 @@ def gaussian_run(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002
     s.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
     s.diffusion_tau_coefficient = C_tau
     sim = _core.Simulation(s, make_eos("conformal"))
-    x = np.arange(-4, 4 + 1e-9, dx)
+    x = np.arange(extent[0], extent[1] + 1e-9, dx)
     n = x.size
     T, w = 0.3, 0.5
     mu = np.zeros((n, 3))
     mu[:, 0] = 0.01 * T * np.exp(-(x**2) / (2 * w**2))
-    sim.initialise(x[:, None], np.zeros((n, 1)), np.full(n, dx), "temperature", np.full(n, T),
-                   charge_field="chemical_potential", charges=mu)
+    sim.initialise(x[:, None], np.full((n, 1), velocity / math.sqrt(1 - velocity**2)), np.full(n, dx), "temperature",
+                   np.full(n, T), charge_field="chemical_potential", charges=mu)
+    return sim, s
+
+
+def gaussian_run(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, t_end: float = 2.0,
+                 milne: bool = False) -> tuple[Any, dict, dict, float, float]:
+    sim, s = gaussian_medium(kappa, C_tau, dx, dt, milne)
 
     def second_moment() -> float:
         snap = sim.snapshot()
@@ -88,24 +96,8 @@ def test_gaussian_in_a_moving_medium(v: float) -> None:
     """Diffusion is covariant: in a uniform flow the lab-frame profile follows the boosted
     equations (V^t = v V^x in the charge flux, the u D(mu/T) part of nabla^mu(mu/T), the
     projector term), not just an advected telegraph equation."""
-    kappa, C_tau, dx, t_end, T, w = 1.0, 0.5, 0.02, 2.0, 0.3, 0.5
-    s = _core.Settings()
-    s.dimension = 1
-    s.coordinates = "cartesian"
-    s.h = s.h_eta = 2 * dx
-    s.tau0 = 0.0
-    s.dt = 0.002
-    s.charges = ["B"]
-    s.diffusion = True
-    s.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
-    s.diffusion_tau_coefficient = C_tau
-    sim = _core.Simulation(s, make_eos("conformal"))
-    x = np.arange(-7, 9 + 1e-9, dx)
-    n = x.size
-    mu = np.zeros((n, 3))
-    mu[:, 0] = 0.01 * T * np.exp(-(x**2) / (2 * w**2))
-    sim.initialise(x[:, None], np.full((n, 1), v / math.sqrt(1 - v * v)), np.full(n, dx), "temperature",
-                   np.full(n, T), charge_field="chemical_potential", charges=mu)
+    kappa, C_tau, t_end, T, w = 1.0, 0.5, 2.0, 0.3, 0.5
+    sim, _ = gaussian_medium(kappa, C_tau, velocity=v, extent=(-7.0, 9.0))
     amplitude = float(sim.snapshot()["charge_density"][:, 0].max())
     c0 = sim.conservation()
     sim.advance(t_end)

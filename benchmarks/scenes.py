@@ -1,0 +1,22 @@
+"""Initial states shared by the benchmark scripts (run by hand; see docs/performance.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+HBARC = 0.1973269804  # GeV fm
+
+
+def gubser_lattice(particles: int, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ideal Gubser flow (q = 1/fm, T_hat = 1.2) at tau = 1 fm/c on a square lattice of about
+    `particles` points with the given spacing [fm], centred on the origin: positions (N x 2, fm),
+    u^x, u^y (N x 2), cell volumes (fm^2) and temperatures (GeV)."""
+    half = round(np.sqrt(particles) / 2)
+    g = np.arange(-half, half + 1) * spacing
+    X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
+    r = np.hypot(X, Y)
+    ur = np.sinh(np.arctanh(2 * r / (2 + r * r)))  # tanh kappa = 2 q tau r / (1 + q^2 tau^2 + q^2 r^2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.c_[np.where(r > 0, ur * X / r, 0), np.where(r > 0, ur * Y / r, 0)]
+    T = HBARC * 1.2 * 2 ** (2 / 3) / (1 + 2 * (1 + r * r) + (1 - r * r) ** 2) ** (1 / 3)
+    return np.c_[X, Y], u, np.full(X.size, spacing**2), T
