@@ -619,6 +619,7 @@ class Simulation final : public SimulationBase {
     positions_of(y, pos);
     const SupportShape shape = kEta == 2 ? SupportShape::Cylinder : SupportShape::Sphere;
     neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.skin, /*half=*/true);
+    update_skip_rows();
   }
 
   /// A symmetric pair pass over the half list: body(lo, hi, acc) visits the rows a in [lo, hi)
@@ -1123,9 +1124,25 @@ class Simulation final : public SimulationBase {
       count += dead_[a];
     }
     dead_count_ = count;
-    // Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
-    // only. Its pairs feed only dead particles, whose sums nothing reads while they are dead
-    // (snapshots and totals refresh with every particle). Valid for this list only.
+    update_skip_rows();
+    // The energy and momentum each newly dead particle carries from now on: those of this
+    // step's first stage, in which it was still evolved.
+    dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
+    for (Index a = 0; a < n; ++a)
+      if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
+  }
+
+  /// Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
+  /// only. Its pairs feed only dead particles, whose sums nothing reads while they are dead
+  /// (snapshots and totals refresh with every particle); a live particle's pairs are all in
+  /// rows that are not skipped (its own, or a dead row that holds it). Computed for the current
+  /// list: by mark_dead and again after every rebuild (dead particles stream freely, so the list
+  /// is rebuilt within steps too; the dead set itself changes only at step starts).
+  void update_skip_rows() {
+    const Index n = particles_.size();
+    if (!skip_dead_ || dead_.size() != static_cast<std::size_t>(n)) return;
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
     skip_row_.assign(n, 0);
     for (Index a = 0; a < n; ++a) {
       if (!dead_[a]) continue;
@@ -1134,16 +1151,12 @@ class Simulation final : public SimulationBase {
       skip_row_[a] = all_dead;
     }
     skip_row_builds_ = neighbours_.builds();
-    // The energy and momentum each newly dead particle carries from now on: those of this
-    // step's first stage, in which it was still evolved.
-    dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
-    for (Index a = 0; a < n; ++a)
-      if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
   }
 
   /// The rows of dead particles the pair passes skip this evaluation (skip_dead), or null:
-  /// none when the list was rebuilt since mark_dead (its rows are others) or with sources (their
-  /// deposition weights read sigma* of every particle).
+  /// none while skip_row_ belongs to another list than the current one (a rebuild inside
+  /// refresh(), which evaluates every particle) or with sources (their deposition weights read
+  /// sigma* of every particle).
   const std::uint8_t* rows_to_skip() const {
     if (!skip_dead_ || sources_ || skip_row_.size() != static_cast<std::size_t>(particles_.size()) ||
         skip_row_builds_ != neighbours_.builds())
