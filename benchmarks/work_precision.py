@@ -10,6 +10,10 @@ configuration), prints the observed convergence order in spacing and the fastest
 reaching the target error (0.5 % ideal, 1 % viscous, in T).
 
 Run by hand:  .venv/bin/python benchmarks/work_precision.py [--viscous] [--quick]
+              .venv/bin/python benchmarks/work_precision.py --gradients
+(--gradients: viscous, rk2, adaptive step, spacing 0.05 / 0.035 / 0.025 fm, h = 2 and 3 x spacing,
+with the plain SPH gradient and with sph.gradient_correction + gradient_deconvolution; writes
+benchmarks/results/work_precision_viscous_gradients.json and prints a table.)
 """
 
 from __future__ import annotations
@@ -37,7 +41,9 @@ def _run(job: dict) -> dict:
     cfg = {
         "dimension": 2, "coordinates": "milne", "threads": job["threads"],
         "initial_conditions": {"type": "gubser", "tau0": 1.0, "spacing": spacing, "extent": 5.0},
-        "sph": {"h": ratio * spacing},
+        "sph": {"h": ratio * spacing,
+                "gradient_correction": job.get("gradients", "plain") == "deconvolved",
+                "gradient_deconvolution": job.get("gradients", "plain") == "deconvolved"},
         "time": {"tau_end": 2.0, "integrator": integrator, "dt": dt},
         "output": {"times": [2.0], "progress": "off"},
     }
@@ -76,12 +82,35 @@ def _run(job: dict) -> dict:
     }
 
 
+def gradient_sweep(threads: int) -> None:
+    jobs = [dict(spacing=s, ratio=r, integrator="rk2", dt=None, viscous=True, threads=threads, gradients=g)
+            for g in ("plain", "deconvolved") for r in (2.0, 3.0) for s in (0.05, 0.035, 0.025)]
+    ctx = mp.get_context("spawn")
+    rows = []
+    print("| gradients | h / spacing | spacing (fm) | particles | CPU s | T error | pi^xx error |")
+    print("|---|---|---|---|---|---|---|")
+    for job in jobs:
+        with ctx.Pool(1) as pool:
+            row = pool.apply(_run, (job,))
+        rows.append(row)
+        print(f"| {row['gradients']} | {row['ratio']:.0f} | {row['spacing']} | {row['particles']} | "
+              f"{row['cpu_seconds']:.1f} | {row['error_T']:.2e} | {row['error_pixx']:.2e} |", flush=True)
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "work_precision_viscous_gradients.json").write_text(json.dumps(rows, indent=2))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--viscous", action="store_true")
     parser.add_argument("--quick", action="store_true", help="a reduced sweep (minutes)")
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--gradients", action="store_true",
+                        help="viscous: plain against corrected + deconvolved gradients at fine spacings")
     args = parser.parse_args()
+    if args.gradients:
+        gradient_sweep(args.threads)
+        return
     spacings = [0.1, 0.07, 0.05] if args.quick else [0.1, 0.07, 0.05, 0.035]
     ratios = [2.0, 3.0]
     integrators = ["rk2", "rk4"] if args.quick else ["rk2", "rk3", "rk4"]
