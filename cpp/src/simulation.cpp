@@ -904,7 +904,8 @@ class Simulation final : public SimulationBase {
   /// gradient to O(h^4) where the particle set is smooth (one iteration of approximate
   /// deconvolution, Stolz & Adams, Phys. Fluids 11 (1999) 1699). Only W enters, so every kernel
   /// shape works (also the factorised Milne (3+1)D one). Applied where the linear correction
-  /// was (correction_usable_): at a free edge R has a first-order part and is left out.
+  /// was, for the particle and every neighbour in its kernel (correction_usable_): near a free
+  /// edge R has a first-order part and is left out.
   void deconvolve_gradient(const double* const* pos, double* G, const std::uint8_t* skip) {
     const Index n = particles_.size();
     const auto& off = neighbours_.offsets();
@@ -912,13 +913,17 @@ class Simulation final : public SimulationBase {
     const double* nu = particles_.weight.data();
     const double* sig = particles_.sigma_star.data();
     constexpr int F = D * D;
-    deconvolution_.resize(static_cast<std::size_t>(F) * n);
+    // F residual components, then the number of neighbours whose own gradient is not linear-
+    // corrected (near a free edge): R uses their G, which carries first-order edge errors, so
+    // the step is taken only where that count is 0.
+    deconvolution_.resize(static_cast<std::size_t>(F + 1) * n);
     double* out[kMaxPairFields];
-    for (int m = 0; m < F; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
-    symmetric_pass(F, out, [&](Index lo, Index hi, double* const* acc) {
+    for (int m = 0; m <= F; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
+    const std::uint8_t* usable = correction_usable_.data();
+    symmetric_pass(F + 1, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;  // a dead row: its pairs feed dead particles only
-        double xa[D], Ga[F], row[F] = {};
+        double xa[D], Ga[F], row[F] = {}, unusable = 0.0;
         for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
         for (int m = 0; m < F; ++m) Ga[m] = G[static_cast<std::size_t>(m) * n + a];
         const double Va = nu[a] / sig[a];
@@ -936,14 +941,17 @@ class Simulation final : public SimulationBase {
               row[m] += wb * d;
               acc[m][b] -= wa * d;
             }
+            unusable += usable[b] ? 0.0 : 1.0;
+            acc[F][b] += usable[a] ? 0.0 : 1.0;
           }
         }
         for (int m = 0; m < F; ++m) acc[m][a] += row[m];
+        acc[F][a] += unusable;
       }
     });
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a)
-      if (correction_usable_[a] && !(skip && skip[a]))
+      if (usable[a] && out[F][a] == 0.0 && !(skip && skip[a]))
         for (int m = 0; m < F; ++m) G[static_cast<std::size_t>(m) * n + a] -= out[m][a];
   }
 
