@@ -252,7 +252,7 @@ def test_viscous_gubser_gradient_deconvolution(gubser_runs: dict[str, HydroRun])
         assert d["pi_etaeta"] < 0.8 * c["pi_etaeta"], (tau, c, d)
         assert d["T"] < 1.05 * c["T"] and d["ux"] < 1.05 * c["ux"], (tau, c, d)
     total = deconvolved.conservation["energy"] + deconvolved.conservation["longitudinal_work"]
-    assert np.max(np.abs(total / total[0] - 1)) < 5e-5  # measured 2.6e-5 (1.2e-5 corrected only)
+    assert np.max(np.abs(total / total[0] - 1)) < 3e-5  # measured 1.28e-5 (as plain and corrected)
 
 
 @pytest.mark.slow
