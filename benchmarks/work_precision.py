@@ -42,7 +42,7 @@ def _run(job: dict) -> dict:
         "dimension": 2, "coordinates": "milne", "threads": job["threads"],
         "initial_conditions": {"type": "gubser", "tau0": 1.0, "spacing": spacing, "extent": 5.0},
         "sph": {"h": ratio * spacing,
-                "gradient_correction": job.get("gradients", "plain") == "deconvolved",
+                "gradient_correction": job.get("gradients", "plain") in ("corrected", "deconvolved"),
                 "gradient_deconvolution": job.get("gradients", "plain") == "deconvolved"},
         "time": {"tau_end": 2.0, "integrator": integrator, "dt": dt},
         "output": {"times": [2.0], "progress": "off"},

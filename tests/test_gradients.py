@@ -51,9 +51,9 @@ CASES: dict[str, dict[str, Any]] = {
 }
 
 
-def gradients(case: dict[str, Any], correction: bool, deconvolution: bool) -> dict[str, np.ndarray]:
+def gradients(case: dict[str, Any], correction: bool, deconvolution: bool, wavelength: float = 1.0) -> dict[str, np.ndarray]:
     D, axis = case["dimension"], case["axis"]
-    tau0, spacing, wavelength = 1.2, 0.05, 1.0
+    tau0, spacing = 1.2, 0.05
     h = 2.0 * spacing
     eta_axis = case["coordinates"] == "milne" and axis == D - 1 and D != 2
     s = _core.Settings()
@@ -84,7 +84,10 @@ def gradients(case: dict[str, Any], correction: bool, deconvolution: bool) -> di
     exact = AMPLITUDE * k_wave * np.cos(k_wave * pos[:, axis]) / (tau0 if eta_axis else 1.0)
     plain = np.array(sim.view("velocity_gradient"), copy=True).reshape(n, D * D)
     relax = np.array(sim.view("relaxation_velocity_gradient"), copy=True).reshape(n, D * D) if correction else None
-    return {"plain": plain, "relaxation": relax, "exact": exact, "interior": interior, "kh": k_wave * h}
+    edge = np.zeros(n, dtype=bool)  # the four outermost layers of the lattice
+    for k in range(D):
+        edge |= np.abs(pos[:, k]) >= axes[k][-1] - 3.5 * spacing
+    return {"plain": plain, "relaxation": relax, "exact": exact, "interior": interior, "edge": edge, "kh": k_wave * h}
 
 
 def relative_error(G: np.ndarray, case: dict[str, Any], data: dict[str, np.ndarray]) -> float:
@@ -134,3 +137,18 @@ def test_relaxation_gradient_only_with_the_correction() -> None:
     assert "relaxation_velocity_gradient" not in sim.view_names()
     with pytest.raises(_core.EngineError, match="relaxation_velocity_gradient"):
         sim.view("relaxation_velocity_gradient")
+
+
+@pytest.mark.parametrize("name", ["cartesian_2d", "milne_3d_eta"])
+def test_deconvolution_only_where_it_is_a_small_correction(name: str) -> None:
+    """The deconvolution step is skipped near a free edge (the particle or a neighbour in its
+    kernel without the linear correction) and where the flow is not resolved (|R| > |G|/4)."""
+    case = CASES[name]
+    corrected, deconvolved = gradients(case, True, False), gradients(case, True, True)
+    edge, interior = corrected["edge"], corrected["interior"]
+    np.testing.assert_array_equal(deconvolved["relaxation"][edge], corrected["relaxation"][edge])
+    assert np.all(np.any(deconvolved["relaxation"][interior] != corrected["relaxation"][interior], axis=1))
+    # a wavelength of two smoothing lengths: k h = 3.1, W_hat = 0.09, |R|/|G| = 0.91
+    coarse_c, coarse_d = gradients(case, True, False, wavelength=0.2), gradients(case, True, True, wavelength=0.2)
+    assert 1.0 - kernel_transform(coarse_c["kh"], case["kernel"]) > 0.5
+    np.testing.assert_array_equal(coarse_d["relaxation"], coarse_c["relaxation"])

@@ -115,7 +115,7 @@ def test_vgcc_gradient_options(vgcc_runs: dict[str, HydroRun]) -> None:
     for name in ("BSQ", "BSQ_plain"):
         total = vgcc_runs[name].conservation["energy"] + vgcc_runs[name].conservation["longitudinal_work"]
         drift[name] = np.max(np.abs(total / total[0] - 1))
-    assert drift["BSQ"] < 5e-5 and drift["BSQ"] < 2 * drift["BSQ_plain"], drift  # measured 1.9e-5 / 1.4e-5
+    assert drift["BSQ"] < 5e-5 and drift["BSQ"] < 2 * drift["BSQ_plain"], drift  # measured 2.2e-5 / 1.4e-5
 
 
 @pytest.mark.slow

@@ -903,9 +903,8 @@ class Simulation final : public SimulationBase {
   /// R_a = sum_b V_b W_ab (G_b - G_a) (V = nu/sigma*) estimates that same error, so G - R is the
   /// gradient to O(h^4) where the particle set is smooth (one iteration of approximate
   /// deconvolution, Stolz & Adams, Phys. Fluids 11 (1999) 1699). Only W enters, so every kernel
-  /// shape works (also the factorised Milne (3+1)D one). Applied where the linear correction
-  /// was, for the particle and every neighbour in its kernel (correction_usable_): near a free
-  /// edge R has a first-order part and is left out.
+  /// shape works (also the factorised Milne (3+1)D one). The step is taken only where R is that
+  /// second-order estimate (deconvolution_applies).
   void deconvolve_gradient(const double* const* pos, double* G, const std::uint8_t* skip) {
     const Index n = particles_.size();
     const auto& off = neighbours_.offsets();
@@ -913,17 +912,17 @@ class Simulation final : public SimulationBase {
     const double* nu = particles_.weight.data();
     const double* sig = particles_.sigma_star.data();
     constexpr int F = D * D;
-    // F residual components, then the number of neighbours whose own gradient is not linear-
-    // corrected (near a free edge): R uses their G, which carries first-order edge errors, so
-    // the step is taken only where that count is 0.
-    deconvolution_.resize(static_cast<std::size_t>(F + 1) * n);
+    // Fields: the F residual components; the number of neighbours without the linear
+    // correction; the kernel's first moment m1 = sum_b V_b W_ab (x_b - x_a) (D components).
+    constexpr int fields = F + 1 + D;
+    deconvolution_.resize(static_cast<std::size_t>(fields) * n);
     double* out[kMaxPairFields];
-    for (int m = 0; m <= F; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
+    for (int m = 0; m < fields; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
     const std::uint8_t* usable = correction_usable_.data();
-    symmetric_pass(F + 1, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;  // a dead row: its pairs feed dead particles only
-        double xa[D], Ga[F], row[F] = {}, unusable = 0.0;
+        double xa[D], Ga[F], row[F] = {}, unusable = 0.0, m1[D] = {};
         for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
         for (int m = 0; m < F; ++m) Ga[m] = G[static_cast<std::size_t>(m) * n + a];
         const double Va = nu[a] / sig[a];
@@ -943,16 +942,47 @@ class Simulation final : public SimulationBase {
             }
             unusable += usable[b] ? 0.0 : 1.0;
             acc[F][b] += usable[a] ? 0.0 : 1.0;
+            for (int k = 0; k < D; ++k) {  // block.dx = x_a - x_b
+              m1[k] -= wb * block.dx[k][t];
+              acc[F + 1 + k][b] += wa * block.dx[k][t];
+            }
           }
         }
         for (int m = 0; m < F; ++m) acc[m][a] += row[m];
         acc[F][a] += unusable;
+        for (int k = 0; k < D; ++k) acc[F + 1 + k][a] += m1[k];
       }
     });
+    double inv_h[D];
+    for (int k = 0; k < D; ++k) inv_h[k] = 1.0 / (k == kEta ? settings_.h_eta : settings_.h);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
-    for (Index a = 0; a < n; ++a)
-      if (usable[a] && out[F][a] == 0.0 && !(skip && skip[a]))
+    for (Index a = 0; a < n; ++a) {
+      if (skip && skip[a]) continue;
+      double m1 = 0.0;
+      for (int k = 0; k < D; ++k) m1 = std::max(m1, std::fabs(out[F + 1 + k][a]) * inv_h[k]);
+      double r2 = 0.0, g2 = 0.0;
+      for (int m = 0; m < F; ++m) {
+        const double r = out[m][a], g = G[static_cast<std::size_t>(m) * n + a];
+        r2 += r * r;
+        g2 += g * g;
+      }
+      if (deconvolution_applies(usable[a] != 0, out[F][a], m1, r2, g2))
         for (int m = 0; m < F; ++m) G[static_cast<std::size_t>(m) * n + a] -= out[m][a];
+    }
+  }
+
+  /// Where the smoothing residual R is the second-order error estimate the deconvolution step
+  /// needs: the particle and every neighbour in its kernel have the linear-corrected gradient;
+  /// the kernel's first moment is negligible, |m1_k| <= 0.01 h_k (it is 0 in the bulk and O(h) near
+  /// a free edge, where R has a first-order part m1.grad G: 0.22 / 0.03 / 0.04 / 0.015 h on the first
+  /// four layers of a lattice with h = 2 spacings, 0.002 h on the fifth); and R is a small correction,
+  /// |R| <= |G|/4 (a few per cent at k h ~ 0.6; where it is larger the kernel does not resolve the
+  /// flow, e.g. in the dilute, disordered corners of a square grid, and the step would amplify
+  /// noise).
+  static bool deconvolution_applies(bool usable, double unusable_neighbours, double first_moment_over_h,
+                                    double residual2, double gradient2) {
+    return usable && unusable_neighbours == 0.0 && first_moment_over_h <= kMaxDeconvolutionFirstMoment &&
+           residual2 <= kMaxDeconvolutionResidual * kMaxDeconvolutionResidual * gradient2;
   }
 
   /// Rest-frame densities and the EoS per particle (visited once, never per pair); viscous
@@ -1034,6 +1064,11 @@ class Simulation final : public SimulationBase {
     b.rung = P.eos_rung.data();
     b.status = P.eos_status.data();
     b.skip = (skip_dead_ && !dead_.empty()) ? dead_.data() : nullptr;
+    // Families solved iteratively (tanh_conformal, lattice, the ladder) start from the previous
+    // solution moved along its isentrope: with s/n fixed and mu/T nearly so, d ln T = c_s^2 d ln s,
+    // so T -> T (s_new/s_old)^{c_s^2}, mu -> mu T_new/T_old. It saves about one of the four pressure
+    // evaluations a 1 % change of the densities costs from the unmoved guess (docs/performance.md).
+    const bool predict = ceos_->index() >= 2;
     Index bad = n;
 #pragma omp parallel reduction(min : bad) if (n > kParallelMin)
     {
@@ -1041,7 +1076,15 @@ class Simulation final : public SimulationBase {
       const Index lo = n * t / nt, hi = n * (t + 1) / nt;
       for (Index a = lo; a < hi; ++a) {
         const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+        const double s_old = P.entropy_density[a];
         P.entropy_density[a] = S[a] * sigma;
+        if (predict && s_old > 0.0 && P.temperature[a] > 0.0 && P.entropy_density[a] > 0.0 && !is_dead(a)) {
+          const double scale = std::exp(P.sound_speed_squared[a] * std::log(P.entropy_density[a] / s_old));
+          if (std::isfinite(scale) && scale > 0.5 && scale < 2.0) {
+            P.temperature[a] *= scale;
+            for (int X = 0; X < 3; ++X) P.chemical_potential[X * n + a] *= scale;
+          }
+        }
         if constexpr (Charged)
           for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = rest_specific_charge(y, a, X, J) * sigma;
       }
@@ -1941,6 +1984,10 @@ class Simulation final : public SimulationBase {
   /// Smallest det L for which the gradient correction is applied (L = 1 in the bulk, about 1/2
   /// per missing half-space at a free edge).
   static constexpr double kMinCorrectionDeterminant = 0.7;
+  /// Largest |R|/|G| (Frobenius norms) for which the deconvolution step is taken.
+  static constexpr double kMaxDeconvolutionResidual = 0.25;
+  /// Largest |m1_k|/h_k (kernel first moment) for which the deconvolution step is taken.
+  static constexpr double kMaxDeconvolutionFirstMoment = 0.01;
 
   /// The record of particle a at this check, kept for the next: the criterion in double (the
   /// crossing fraction divides by its change over a step), the interpolated values in float
