@@ -289,6 +289,8 @@ void register_simulation(py::module_& m) {
                              "Particles not evolved in the last step (frozen out, no live particle within reach).")
       .def_property_readonly("frozen", [](const PySimulation& s) { return s.impl->frozen(); },
                              "Particles frozen out so far (crossed, started below, or isolated above the threshold).")
+      .def_property_readonly("revivals", [](const PySimulation& s) { return s.impl->revivals(); },
+                             "Times so far a dead particle (skip_dead) came back to life.")
       .def_property_readonly("isolated", [](const PySimulation& s) { return s.impl->isolated(); },
                              "Particles frozen out above the threshold because isolated from the live fluid (the other "
                              "unfrozen particles weighed less in their kernel than they do).")
@@ -307,6 +309,8 @@ void register_simulation(py::module_& m) {
              d["tau"] = c.tau;
              d["energy"] = c.energy;
              d["longitudinal_work"] = c.longitudinal_work;
+             d["regulator_energy"] = c.regulator_energy;
+             d["revival_energy"] = c.revival_energy;
              py::array_t<double> mom(static_cast<py::ssize_t>(c.momentum.size()));
              std::copy(c.momentum.begin(), c.momentum.end(), mom.mutable_data());
              d["momentum"] = mom;
@@ -337,7 +341,7 @@ void register_simulation(py::module_& m) {
              py::dict d;
              if (m == 0) return d;
              const auto jets = static_cast<py::ssize_t>(rows[0].jet_energy.size());
-             py::array_t<double> tau(m), energy(m), work(m), dep(m);
+             py::array_t<double> tau(m), energy(m), work(m), dep(m), reg(m), rev(m);
              py::array_t<double> mom({m, D}), dmom({m, D}), je({m, jets});
              for (py::ssize_t i = 0; i < m; ++i) {
                const auto& c = rows[static_cast<std::size_t>(i)];
@@ -345,6 +349,8 @@ void register_simulation(py::module_& m) {
                energy.mutable_at(i) = c.energy;
                work.mutable_at(i) = c.longitudinal_work;
                dep.mutable_at(i) = c.deposited_energy;
+               reg.mutable_at(i) = c.regulator_energy;
+               rev.mutable_at(i) = c.revival_energy;
                for (py::ssize_t k = 0; k < D; ++k) {
                  mom.mutable_at(i, k) = c.momentum[static_cast<std::size_t>(k)];
                  dmom.mutable_at(i, k) = c.deposited_momentum[static_cast<std::size_t>(k)];
@@ -357,6 +363,8 @@ void register_simulation(py::module_& m) {
              d["momentum"] = mom;
              d["deposited_energy"] = dep;
              d["deposited_momentum"] = dmom;
+             d["regulator_energy"] = reg;
+             d["revival_energy"] = rev;
              if (jets > 0) d["jet_energy"] = je;
              return d;
            },

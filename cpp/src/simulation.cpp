@@ -199,6 +199,9 @@ class Simulation final : public SimulationBase {
     initialised_ = true;
     finished_ = false;
     step_totals_.clear();
+    regulator_pending_.clear();
+    regulator_energy_ = revival_energy_ = 0.0;
+    revivals_ = 0;
     frozen_count_ = 0;
     isolated_count_ = 0;
     elements_.clear();
@@ -220,6 +223,7 @@ class Simulation final : public SimulationBase {
       auto choose_dt = [&](double) {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
+        flush_regulator_energy();  // the state regulated at the end of the last step
         if (criterion_.enabled()) detect_crossings(particles_.state.data());
         if (skip_dead_) mark_dead(particles_.state.data());
         if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
@@ -269,6 +273,7 @@ class Simulation final : public SimulationBase {
   int threads() const override { return omp_get_max_threads(); }
   long regulated() const override { return regulated_; }
   long dead() const override { return static_cast<long>(dead_count_); }
+  long revivals() const override { return revivals_; }
   long frozen() const override { return static_cast<long>(frozen_count_); }
   long isolated() const override { return isolated_count_; }
   bool finished() const override { return finished_; }
@@ -364,9 +369,10 @@ class Simulation final : public SimulationBase {
   /// numbers for any thread count.
   /// Particle a's energy and D momentum components (internal units) from the derived fields of
   /// the last evaluation, into term[0], term[n], ..., term[D n] (stride n).
-  void particle_totals(Index a, const double* y, double* term) const {
+  void particle_totals(Index a, const double* y, double* term) const { particle_totals(a, y, term, particles_.size()); }
+  /// The same with the D + 1 values `n` apart.
+  void particle_totals(Index a, const double* y, double* term, Index n) const {
     const StateLayout& L = particles_.layout;
-    const Index n = particles_.size();
     const double J = Geo::jacobian(tau_);
     const double nu = particles_.weight[a];
     if constexpr (Viscous) {
@@ -388,6 +394,7 @@ class Simulation final : public SimulationBase {
   }
 
   Conservation totals(const double* y) {
+    flush_regulator_energy();
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* S = L.specific_entropy(y);
@@ -414,6 +421,8 @@ class Simulation final : public SimulationBase {
     Conservation c;
     c.tau = tau_;
     c.energy = energy * units::hbarc;
+    c.regulator_energy = regulator_energy_ * units::hbarc;
+    c.revival_energy = revival_energy_ * units::hbarc;
     c.longitudinal_work = L.globals(y)[kLongitudinalWork] * units::hbarc;
     for (int k = 0; k < D; ++k) c.momentum.push_back(mom[k] * units::hbarc);
     c.entropy = entropy;
@@ -437,6 +446,20 @@ class Simulation final : public SimulationBase {
       for (int j = 0; j < sources_->jet_count(); ++j) c.jet_energy.push_back(gl[sources_->jet_energy_slot(j)] * units::hbarc);
     }
     return c;
+  }
+
+  /// The energy the last regulation changed, now that sigma* of the regulated state is known
+  /// (call right after an evaluation of the state at tau_; summed in particle order).
+  void flush_regulator_energy() {
+    if (regulator_pending_.empty()) return;
+    const double J = Geo::jacobian(tau_);
+    double sum = 0.0;
+    for (std::size_t a = 0; a < regulator_pending_.size(); ++a)
+      if (regulator_pending_[a] != 0.0) {
+        sum += regulator_pending_[a] * J / particles_.sigma_star[a];
+        regulator_pending_[a] = 0.0;
+      }
+    regulator_energy_ += sum;
   }
 
   /// One row of the per-step table (once per time: a snapshot and the next step's start share
@@ -1032,6 +1055,7 @@ class Simulation final : public SimulationBase {
   /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
   void mark_dead(const double* y) {
     const Index n = particles_.size();
+    const bool rows_were_skipped = rows_to_skip() != nullptr;  // in the evaluation just done
     was_dead_.swap(dead_);
     if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
     dead_.assign(n, 0);
@@ -1075,6 +1099,28 @@ class Simulation final : public SimulationBase {
     dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
     for (Index a = 0; a < n; ++a)
       if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
+    // A particle that revives was skipped in the evaluation just done: its EoS, stresses (and,
+    // where its row was skipped, sigma*) are those of its death. Bring them up to date before
+    // the totals and the jets read them, and count the jump of its energy from the one it was
+    // carried with while dead (Conservation::revival_energy).
+    Index revived = 0;
+    for (Index a = 0; a < n; ++a) revived += was_dead_[a] && !dead_[a];
+    if (revived == 0) return;
+    if (rows_were_skipped) {
+      const std::int64_t builds = skip_row_builds_;
+      skip_row_builds_ = -1;  // no row skipped
+      revival_rates_.resize(static_cast<std::size_t>(D) * n);  // takes the coordinate velocities
+      density_pass(y, tau_, revival_rates_.data());
+      skip_row_builds_ = builds;
+    }
+    thermo_pass(y, tau_);
+    double term[1 + D];
+    for (Index a = 0; a < n; ++a)
+      if (was_dead_[a] && !dead_[a]) {
+        particle_totals(a, y, term, 1);
+        revival_energy_ += term[0] - dead_totals_[a];
+      }
+    revivals_ += revived;
   }
 
   /// The rows of dead particles the pair passes skip this evaluation (skip_dead), or null:
@@ -1740,28 +1786,38 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     double* y = particles_.state.data();
     long actions = 0;
+    // The change of nu T^{tau tau} each action causes (pi^{00} scales with pi; Pi enters as
+    // Pi (gamma^2 - 1)), over sigma* once the next evaluation has it (flush_regulator_energy).
+    // Dead particles are left out: the totals carry them at their energy at death.
+    regulator_pending_.resize(n, 0.0);
 #pragma omp parallel for schedule(static) reduction(+ : actions) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       const double P = particles_.pressure[a];
+      double u[4];
+      tetrad_velocity(y, a, u);
+      double dT00 = 0.0;
       if (settings_.shear && max_shear > 0.0) {
-        double u[4], p5[kShear], pi[4][4] = {};
-        tetrad_velocity(y, a, u);
+        double p5[kShear], pi[4][4] = {};
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
         viscous::reconstruct_shear<double>(u, p5, pi);
         const double norm = std::sqrt(std::max(0.0, viscous::contract(pi, pi)));
         if (norm > max_shear * P) {
           const double f = max_shear * P / norm;
           for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] *= f;
+          dT00 += (f - 1.0) * pi[0][0];
           ++actions;
         }
       }
       if (settings_.bulk && max_bulk > 0.0) {
         const double Pi = L.bulk(y)[a];
         if (std::abs(Pi) > max_bulk * P) {
-          L.bulk(y)[a] = std::copysign(max_bulk * P, Pi);
+          const double bounded = std::copysign(max_bulk * P, Pi);
+          L.bulk(y)[a] = bounded;
+          dT00 += (bounded - Pi) * (u[0] * u[0] - 1.0);
           ++actions;
         }
       }
+      if (!is_dead(a)) regulator_pending_[a] += particles_.weight[a] * dT00;
     }
     regulated_ += actions;
     if (actions > 0) refreshed_steps_ = -1;
@@ -2166,6 +2222,11 @@ class Simulation final : public SimulationBase {
   double last_dt_ = 0.0;
   long steps_ = 0;
   long regulated_ = 0;
+  std::vector<double> regulator_pending_;  ///< nu Delta T^{tau tau} of the last regulation, per particle
+  double regulator_energy_ = 0.0;          ///< cumulative (internal units; Conservation::regulator_energy)
+  double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
+  long revivals_ = 0;                      ///< dead particles that came back to life
+  std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
   std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
   std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)
   std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)

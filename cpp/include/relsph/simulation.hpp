@@ -98,6 +98,13 @@ struct Conservation {
   double tau = 0.0;
   double energy = 0.0;
   double longitudinal_work = 0.0;
+  /// Energy the scheme adds outside the equations of motion (cumulative, GeV, same
+  /// normalisation as energy; included in energy): the regulator's rescaling of pi and Pi
+  /// changes T^{tau tau} at once (counted for evolved particles), and a dead particle
+  /// (skip_dead) that revives re-enters the totals with its current energy instead of the one it
+  /// had at death.
+  double regulator_energy = 0.0;
+  double revival_energy = 0.0;
   std::vector<double> momentum;
   double entropy = 0.0;
   double charges[3] = {0.0, 0.0, 0.0};  ///< total B, S, Q (per unit eta_s in (2+1)D Milne)
@@ -146,6 +153,8 @@ class SimulationBase {
   virtual long regulated() const = 0;
   /// Particles not evolved in the last step (freeze-out with skip_dead).
   virtual long dead() const = 0;
+  /// Times so far a dead particle came back to life (a live one came within reach).
+  virtual long revivals() const = 0;
   /// Particles that have frozen out so far (crossed the threshold, started below it, or lost
   /// every neighbour while above it); 0 without a freeze-out criterion.
   virtual long frozen() const = 0;
