@@ -54,7 +54,10 @@ def variant(name: str) -> dict[str, Any]:
     elif name == "no_skip_dead":
         cfg["freezeout"]["skip_dead"] = False
     elif name == "no_regulator":
-        cfg["hydro"]["regulator"] = {"max_inverse_reynolds": 0.0}
+        cfg["hydro"]["regulator"] = {"max_inverse_reynolds": None}
+    elif name == "ideal":
+        cfg["initial_conditions"]["viscous"] = False
+        del cfg["hydro"]
     elif name == "regulator2":
         cfg["hydro"]["regulator"] = {"max_inverse_reynolds": 2.0}
     elif name in ("half_dt", "tenth_dt"):

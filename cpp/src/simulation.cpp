@@ -729,8 +729,9 @@ class Simulation final : public SimulationBase {
   }
 
   /// gamma, sigma*_a = sum_b nu_b W_ab and its exact time derivative (pair pass 1); viscous
-  /// runs also the velocity gradients grad_hat_j u^i = (1/sigma*_a) sum_b nu_b (u_b - u_a)^i
-  /// grad_hat_j W_ab (§5.3, n = -1: exact for uniform flow).
+  /// runs also the velocity gradients grad_hat_j v^i = (1/sigma*_a) sum_b nu_b (v_b - v_a)^i
+  /// grad_hat_j W_ab of v = u_hat/gamma (§5.3, n = -1: exact for uniform flow; particle_state
+  /// turns them into grad_hat_j u^b).
   /// rates: a state-sized buffer whose position block receives the coordinate velocities
   /// (the update pass of an evaluation then writes the same values there as dx/dtau).
   void density_pass(const double* y, double tau, double* rates) {
@@ -763,7 +764,7 @@ class Simulation final : public SimulationBase {
       for (int k = 0; k < D; ++k) vel[k * n + a] = (k == kEta ? uh[k][a] / tau : uh[k][a]) / gamma[a];
     double* vgrad = Viscous ? particles_.velocity_gradient.data() : nullptr;
     const double inv_tau = 1.0 / tau;
-    // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (u_b - u_a)^i grad_j W, kept
+    // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (v_b - v_a)^i grad_j W, kept
     // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W;
     // both are finished per particle below.
     const bool correct = Viscous && settings_.gradient_correction;
@@ -806,8 +807,10 @@ class Simulation final : public SimulationBase {
           ua[k] = uh[k][a];
         }
         const double nua = nu[a];
+        double va_hat[D];  // tetrad velocity u_hat/gamma (viscous gradients)
+        for (int k = 0; k < D; ++k) va_hat[k] = ua[k] / gamma[a];
         double sum = nua * w0, dsum = 0.0, lsum = 0.0;
-        double du[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a
+        double du[D][D] = {};  // sum nu_b (v_b - v_a)^i grad_j W, row a (v = u_hat/gamma)
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
@@ -843,7 +846,7 @@ class Simulation final : public SimulationBase {
             ads[b] += nua * vg;
             if constexpr (Viscous) {
               for (int i = 0; i < D; ++i) {
-                const double dui = uh[i][b] - ua[i];
+                const double dui = uh[i][b] / gamma[b] - va_hat[i];
                 const double d = nub * dui, e = nua * dui;
                 for (int j = 0; j < D; ++j) {
                   du[i][j] += d * grad[j];
@@ -880,7 +883,7 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a) {
         const double inv_sum = 1.0 / sig[a];
         if (correct) {
-          // Linear-exact gradient: G = A L^{-1} with A^i_k = sum nu (u_b - u_a)^i grad_k W and
+          // Linear-exact gradient: G = A L^{-1} with A^i_k = sum nu (v_b - v_a)^i grad_k W and
           // L^j_k = sum nu (x_b - x_a)^j grad_k W (L = 1 on an undistorted lattice, and the
           // 1/sigma* of both cancels). Where L is far from invertible (a particle with
           // neighbours on one side only) the plain difference form is kept.
@@ -1624,6 +1627,24 @@ class Simulation final : public SimulationBase {
     return tc;
   }
 
+  /// The SPH sums give G^i_j = grad_hat_j v^i of the velocity v = u_hat/gamma (the velocity
+  /// that moves the particles and enters dsigma*/dtau); g[j][i] holds it on entry. Replaced
+  /// in place by grad_hat_j u^b through the chain rule, u^i = gamma v^i with
+  /// grad gamma = gamma^3 v.grad v. With this gradient pi:sigma and Pi theta in the entropy
+  /// production are exactly the adjoint of the stress divergence's work on v, so that the
+  /// semi-discrete equations conserve energy; the difference form of u_hat itself differs from
+  /// it at second order in the velocity difference, which next to fluid at gamma >> 1 made the
+  /// viscous runs gain energy (docs/sources.md, "Violent jets"). u_b grad u^b = 0 exactly.
+  static void velocity_to_u_gradient(const double (&u)[4], double (&g)[3][4]) {
+    const double gamma = u[0], g3 = gamma * gamma * gamma;
+    const double v[4] = {1.0, u[1] / gamma, u[2] / gamma, u[3] / gamma};
+    for (int j = 0; j < 3; ++j) {
+      const double dgamma = g3 * (v[1] * g[j][1] + v[2] * g[j][2] + v[3] * g[j][3]);
+      for (int i = 1; i < 4; ++i) g[j][i] = gamma * g[j][i] + v[i] * dgamma;
+      g[j][0] = dgamma;
+    }
+  }
+
   /// Everything viscous::rates needs for particle a (after density and thermo passes).
   viscous::ParticleState particle_state(Index a, const double* y, double tau) const {
     const StateLayout& L = particles_.layout;
@@ -1635,8 +1656,7 @@ class Simulation final : public SimulationBase {
       for (double& v : row) v = 0.0;
     for (int i = 0; i < D; ++i)
       for (int j = 0; j < D; ++j) p.dudx[axes_[j] - 1][axes_[i]] = P.velocity_gradient[(i * D + j) * n + a];
-    for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
-      p.dudx[j][0] = (p.u[1] * p.dudx[j][1] + p.u[2] * p.dudx[j][2] + p.u[3] * p.dudx[j][3]) / p.u[0];
+    velocity_to_u_gradient(p.u, p.dudx);
     p.corrected = settings_.gradient_correction;
     if (p.corrected) {
       for (auto& row : p.dudx_corrected)
@@ -1644,9 +1664,7 @@ class Simulation final : public SimulationBase {
       for (int i = 0; i < D; ++i)
         for (int j = 0; j < D; ++j)
           p.dudx_corrected[axes_[j] - 1][axes_[i]] = P.gradient_correction[(i * D + j) * n + a];
-      for (int j = 0; j < 3; ++j)
-        p.dudx_corrected[j][0] = (p.u[1] * p.dudx_corrected[j][1] + p.u[2] * p.dudx_corrected[j][2] +
-                                  p.u[3] * p.dudx_corrected[j][3]) / p.u[0];
+      velocity_to_u_gradient(p.u, p.dudx_corrected);
     }
     p.tau = tau;
     p.milne = Coords::is_milne;

@@ -99,7 +99,7 @@ struct ParticleSet {
   std::vector<double> diffusion_rate;   ///< 3 n: dN_X/dtau from diffusion [1/fm]
 
   // Derived, viscous runs only.
-  std::vector<double> velocity_gradient;  ///< D*D n: grad_hat_j u^i (difference form), [(i D + j) n + a]
+  std::vector<double> velocity_gradient;  ///< D*D n: grad_hat_j v^i, v = u_hat/gamma (difference form), [(i D + j) n + a]
   std::vector<double> momentum_flux;      ///< D*D n: Sigma^{ji}/sigma*^2, [(j D + i) n + a]
   std::vector<double> gradient_correction;  ///< D*D n: L^i_j = sum_b nu_b (x_b - x_a)^i grad_j W_ab
   std::vector<double> tau_pi, tau_Pi;     ///< relaxation times [fm]
