@@ -170,6 +170,18 @@ CONSERVATION_DATASETS: dict[str, Entry] = {
         "work done by the longitudinal (Milne) expansion, ∫ P dV; energy + longitudinal_work "
         "is conserved (0 in Cartesian coordinates)",
     ),
+    "regulator_energy": Entry(
+        "rows",
+        "GeV",
+        "energy the viscous regulator added so far by scaling pi and Pi back (cumulative, part of "
+        "energy; 0 without the regulator)",
+    ),
+    "revival_energy": Entry(
+        "rows",
+        "GeV",
+        "freezeout.skip_dead: energy change of dead particles that came back to life, from the "
+        "energy they were counted with while dead to their current one (cumulative, part of energy)",
+    ),
     "momentum": Entry(
         "rows×D", "GeV", "total momentum, one column per axis (per unit eta_s in (2+1)D Milne)"
     ),
@@ -204,6 +216,8 @@ CONSERVATION_STEPS_DATASETS: dict[str, Entry] = {
     ),
     "deposited_momentum": Entry("steps×D", "GeV", "momentum the sources have given the fluid so far, like momentum"),
     "jet_energy": Entry("steps×jets", "GeV", "runs with jets: the energy each jet has left"),
+    "regulator_energy": Entry("steps", "GeV", "as conservation/regulator_energy"),
+    "revival_energy": Entry("steps", "GeV", "as conservation/revival_energy"),
 }
 
 SOURCES_DATASETS: dict[str, Entry] = {

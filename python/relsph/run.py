@@ -26,6 +26,7 @@ __all__ = [
     "ProgressBar",
     "conservation_changes",
     "step_energy_balance",
+    "SCHEME_ENERGY_TERMS",
 ]
 
 #: Target interval between progress-bar updates (and between returns from the engine).
@@ -633,18 +634,30 @@ def conservation_changes(conservation: dict[str, np.ndarray]) -> dict[str, Any]:
     return out
 
 
-def step_energy_balance(steps: dict[str, np.ndarray]) -> np.ndarray:
+#: Energy the scheme adds outside the equations of motion, columns of the per-step table
+#: (cumulative GeV, part of ``energy``): the regulator, and dead particles coming back to life.
+SCHEME_ENERGY_TERMS = ("regulator_energy", "revival_energy")
+
+
+def step_energy_balance(steps: dict[str, np.ndarray], accounted: bool = False) -> np.ndarray:
     """Per row of the engine's per-step table (``RunResult.conservation_steps``):
     E(tau) + work(tau) - E(tau0) - work(tau0) - (deposited(tau) - deposited(tau0)), relative to
     E(tau0) + work(tau0) + deposited(tau) - deposited(tau0) (as ``energy_balance`` of
-    :func:`conservation_changes`). Empty without the table."""
+    :func:`conservation_changes`). ``accounted``: minus the energy the regulator and revived
+    dead particles added (:data:`SCHEME_ENERGY_TERMS`), i.e. what the time stepping and the
+    discretisation leave. Empty without the table."""
     energy = steps.get("energy")
     if energy is None or len(energy) == 0:
         return np.zeros(0)
     total = np.asarray(energy, dtype=np.float64) + np.asarray(steps["longitudinal_work"], dtype=np.float64)
     deposited = np.asarray(steps["deposited_energy"], dtype=np.float64)
     gained = deposited - deposited[0]
-    return (total - total[0] - gained) / np.abs(total[0] + gained)
+    if accounted:
+        for key in SCHEME_ENERGY_TERMS:
+            if key in steps:
+                term = np.asarray(steps[key], dtype=np.float64)
+                gained = gained + term - term[0]
+    return (total - total[0] - gained) / np.abs(total[0] + deposited - deposited[0])
 
 
 def _fmt(x: float, spec: str = ".3e") -> str:
@@ -689,6 +702,17 @@ def format_summary(result: RunResult) -> str:
                 f"      largest over {balance.size} steps       {_fmt(float(balance[worst]), '+.3e')} "
                 f"(at {tname} = {tau_worst:.4g} fm/c)"
             )
+            steps = result.conservation_steps
+            terms = [(k, float(steps[k][-1] - steps[k][0])) for k in SCHEME_ENERGY_TERMS if k in steps]
+            if any(v != 0.0 for _, v in terms):
+                for key, value in terms:
+                    lines.append(f"      of it {key.replace('_', ' '):<18} {value:+.4g} GeV")
+                rest = step_energy_balance(steps, accounted=True)
+                w = int(np.argmax(np.abs(rest)))
+                lines.append(
+                    f"      the rest, largest              {_fmt(float(rest[w]), '+.3e')} "
+                    f"(at {tname} = {float(steps['tau'][w]):.4g} fm/c)"
+                )
     for name, value in zip(axes, changes.get("momentum", [])):
         lines.append(f"    momentum {name:<6} / energy     {_fmt(value, '+.3e')}")
     lines.append(f"    entropy                      {_fmt(changes.get('entropy', math.nan), '+.3e')} (relative)")
