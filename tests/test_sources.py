@@ -296,7 +296,9 @@ def test_per_step_totals_in_the_conservation_group(run_hydro: Any) -> None:
     out = read_output(run.result.output)
     steps, snaps = out["conservation_steps"], out["conservation"]
     assert set(steps) == {"tau", "energy", "longitudinal_work", "momentum", "deposited_energy",
-                          "deposited_momentum", "jet_energy"}
+                          "deposited_momentum", "jet_energy", "regulator_energy", "revival_energy"}
+    # ideal, no freeze-out: nothing added outside the equations of motion
+    assert np.all(steps["regulator_energy"] == 0.0) and np.all(steps["revival_energy"] == 0.0)
     # one row at the start of each of the 40 steps (dt = 0.01 from 1.0) and one at the end
     assert len(steps["tau"]) == run.result.steps + 1 == 41
     np.testing.assert_allclose(steps["tau"], 1.0 + 0.01 * np.arange(41), rtol=0, atol=1e-12)
@@ -357,9 +359,9 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     )
     run = run_hydro(cfg, "dijet500")
     r = run.result
-    # ended by freeze-out, not by tau_end: measured at tau = 3.74 fm/c after 826 steps (27 s on
-    # 2 threads, 47 s on 1)
-    assert r.status == "ok" and r.frozen_out and r.tau < 6.0
+    # ended by freeze-out, not by tau_end: measured at tau = 6.26 fm/c after 421 steps (30 s on
+    # 1 thread)
+    assert r.status == "ok" and r.frozen_out and r.tau < 7.0
     assert r.frozen == r.particles == 40401
     assert [t for t, _ in run.snapshots] == [1.0, 2.0, r.tau]
     last = run.snapshots[-1][1]
@@ -373,33 +375,46 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
         tau_h, active = f["sources/tau"][()], f["sources/active"][()]
     assert elements == np.count_nonzero(first["temperature"] > 0.15) == 4621
     # the jets stopped when they left the live fluid (each has 456.3 GeV left; last active at
-    # tau = 2.62 fm/c)
+    # tau = 2.59 fm/c)
     c = run.conservation
     assert np.all(c["jet_energy"][-1] < 480.0) and np.all(c["jet_energy"][-1] > 400.0)
-    assert np.all(active[tau_h > r.tau - 0.3] == 0)
-    # causality near the jets (|y| < 0.5) at the end: measured causal 46, undetermined 2187,
-    # acausal 14 of 2247; the regulator (sqrt(pi:pi) <= P) acts 115200 times
-    x, y = last["position"].T
-    near = np.abs(y) < 0.5
-    counts = np.bincount(last["causality"][near].astype(int), minlength=3)
+    assert np.all(active[tau_h > 3.0] == 0)
+    # causality near the jets (|y| < 0.5) at tau = 2, while they deposit: measured causal 370,
+    # undetermined 2659, acausal 38 of 3067, none of the acausal ones live (the 202 live: 70
+    # causal, 132 undetermined). (At the end every particle there is frozen fluid, whose pi the
+    # regulator holds at sqrt(pi:pi) = P: 969 of 1717 acausal, not a hydrodynamic state.) The
+    # regulator acts 103800 times.
+    mid = dict(run.snapshots)[2.0]
+    near = np.abs(mid["position"][:, 1]) < 0.5
+    counts = np.bincount(mid["causality"][near].astype(int), minlength=3)
     assert counts.sum() == np.count_nonzero(near) > 0
     assert counts[2] < 0.02 * counts.sum()
+    assert np.count_nonzero(mid["causality"][near & (mid["frozen"] == 0)] == 2) == 0
     assert r.regulated > 0
-    # 303 particles froze out isolated from the live fluid (T median 0.20, at most 0.59 GeV at
-    # their element: jet-heated particles in the cavities the jets blew; 85 % of the energy
-    # flux through the surface); 231 are above T_fo at the end, all frozen out
+    # 273 particles froze out isolated from the live fluid (jet-heated particles in the cavities
+    # the jets blew); 205 are above T_fo at the end, all frozen out
     hot = np.count_nonzero(last["temperature"] > 0.15)
     assert 0 < r.isolated < 0.1 * elements and hot < 0.01 * r.particles
     # energy balance at every step, E + work - E0 - deposited (dead particles count with what
-    # they had when they died): measured at most 6.8e-3 while the jets deposit (tau <= 2.5), then
-    # growing steadily to 7.4e-2 at the end, when a few hundred live particles border frozen fluid
-    # accelerated to gamma >> 10 in near-vacuum (docs/sources.md, "Violent jets")
+    # they had when they died; docs/sources.md, "Violent jets"): measured at most 6.8e-3 while
+    # the jets deposit (tau <= 2.5), -1.9e-3 at tau = 3.5 and -2.45e-2 at the end, of which the
+    # regulator's rescaling of pi is -9.57 GeV (-1.0e-2) and dead particles coming back to life
+    # -7.76 GeV (-8.1e-3, nearly all in one revival at tau ~ 6.2); the rest (time stepping and
+    # the jets' coupling) is at most 6.4e-3. (Before the viscous gradients were taken of
+    # u_hat/gamma, the balance grew to +6.4e-2 by tau = 4.)
     from relsph.run import step_energy_balance
 
-    balance = step_energy_balance(r.conservation_steps)
-    early = r.conservation_steps["tau"] <= 2.5
+    steps = r.conservation_steps
+    balance = step_energy_balance(steps)
+    rest = step_energy_balance(steps, accounted=True)
+    early = steps["tau"] <= 2.5
     assert np.max(np.abs(balance[early])) < 1e-2
-    assert np.max(np.abs(balance)) < 0.2
+    assert np.max(np.abs(balance[steps["tau"] <= 4.0])) < 1e-2
+    assert np.max(np.abs(balance)) < 0.04
+    assert np.max(np.abs(rest)) < 1e-2
+    scale = steps["energy"][0] + steps["deposited_energy"][-1]
+    for key in ("regulator_energy", "revival_energy"):
+        assert steps[key][0] == 0.0 and 0.0 < abs(steps[key][-1]) < 0.02 * scale, key
 
 
 def test_config_errors() -> None:
