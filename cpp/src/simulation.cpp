@@ -514,6 +514,7 @@ class Simulation final : public SimulationBase {
     add("particles.velocity_gradient", P.velocity_gradient);
     add("particles.momentum_flux", P.momentum_flux);
     add("particles.gradient_correction", P.gradient_correction);
+    add("particles.gradient_correction_u", correction_ugrad_);
     add("particles.tau_pi", P.tau_pi);
     add("particles.tau_Pi", P.tau_Pi);
     add("particles.expansion_rate", P.expansion_rate);
@@ -641,7 +642,7 @@ class Simulation final : public SimulationBase {
   /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
   /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
   /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 21;
+  static constexpr int kMaxPairFields = 30;
 
   /// Pairs are evaluated in blocks of a row: the separations are gathered, then the kernel of
   /// the whole block is computed in one branch-free, vectorised loop (two pairs per sqrt and
@@ -765,21 +766,27 @@ class Simulation final : public SimulationBase {
     double* vgrad = Viscous ? particles_.velocity_gradient.data() : nullptr;
     const double inv_tau = 1.0 / tau;
     // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (v_b - v_a)^i grad_j W, kept
-    // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W;
-    // both are finished per particle below.
+    // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W
+    // and A^i_j = sum nu (u_b - u_a)^i grad_j W of u_hat itself (the relaxation equations keep
+    // the linear-exact gradient of u); all are finished per particle below.
     const bool correct = Viscous && settings_.gradient_correction;
     if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
       particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
+    if (correct) correction_ugrad_.resize(static_cast<std::size_t>(D * D) * n);
+    double* agrad = correct ? correction_ugrad_.data() : nullptr;
     if constexpr (!Viscous) pair_factors_.resize(idx.size() * Kernel::gradient_factors);
     double* out[kMaxPairFields];
     out[0] = sig;
     out[1] = dsig;
-    const int base_fields = Viscous ? (correct ? 2 + 2 * D * D : 2 + D * D) : 2;
+    const int base_fields = Viscous ? (correct ? 2 + 3 * D * D : 2 + D * D) : 2;
     if constexpr (Viscous) {
       for (int m = 0; m < D * D; ++m) out[2 + m] = vgrad + static_cast<std::size_t>(m) * n;
       if (correct)
-        for (int m = 0; m < D * D; ++m) out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
+        for (int m = 0; m < D * D; ++m) {
+          out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
+          out[2 + 2 * D * D + m] = agrad + static_cast<std::size_t>(m) * n;
+        }
     }
     const std::uint8_t* skip = rows_to_skip();
     // Freeze-out runs: the kernel weight of the OTHER unfrozen particles, sum_{b != a, live}
@@ -812,6 +819,7 @@ class Simulation final : public SimulationBase {
         double sum = nua * w0, dsum = 0.0, lsum = 0.0;
         double du[D][D] = {};  // sum nu_b (v_b - v_a)^i grad_j W, row a (v = u_hat/gamma)
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
+        double da[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a (gradient correction)
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
           const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
@@ -857,9 +865,12 @@ class Simulation final : public SimulationBase {
                 // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
                 for (int i = 0; i < D; ++i) {
                   const double d = -nub * dx[i], e = -nua * dx[i];
+                  const double dui = uh[i][b] - ua[i], f = nub * dui, g = nua * dui;
                   for (int j = 0; j < D; ++j) {
                     dl[i][j] += d * grad[j];
                     acc[2 + D * D + i * D + j][b] += e * grad[j];
+                    da[i][j] += f * grad[j];
+                    acc[2 + 2 * D * D + i * D + j][b] += g * grad[j];
                   }
                 }
               }
@@ -874,7 +885,10 @@ class Simulation final : public SimulationBase {
             for (int j = 0; j < D; ++j) acc[2 + i * D + j][a] += du[i][j];
           if (correct)
             for (int i = 0; i < D; ++i)
-              for (int j = 0; j < D; ++j) acc[2 + D * D + i * D + j][a] += dl[i][j];
+              for (int j = 0; j < D; ++j) {
+                acc[2 + D * D + i * D + j][a] += dl[i][j];
+                acc[2 + 2 * D * D + i * D + j][a] += da[i][j];
+              }
         }
       }
     });
@@ -883,18 +897,18 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a) {
         const double inv_sum = 1.0 / sig[a];
         if (correct) {
-          // Linear-exact gradient: G = A L^{-1} with A^i_k = sum nu (v_b - v_a)^i grad_k W and
+          // Linear-exact gradient: G = A L^{-1} with A^i_k = sum nu (u_b - u_a)^i grad_k W and
           // L^j_k = sum nu (x_b - x_a)^j grad_k W (L = 1 on an undistorted lattice, and the
           // 1/sigma* of both cancels). Where L is far from invertible (a particle with
           // neighbours on one side only) the plain difference form is kept.
           Eigen::Matrix<double, D, D> A, L;
           for (int i = 0; i < D; ++i)
             for (int j = 0; j < D; ++j) {
-              A(i, j) = vgrad[(i * D + j) * n + a];
+              A(i, j) = agrad[(i * D + j) * n + a];
               L(i, j) = lgrad[(i * D + j) * n + a] * inv_sum;
             }
-          // The corrected gradient replaces L in its array and drives only the relaxation
-          // equations; the plain difference form stays in velocity_gradient for the entropy
+          // The corrected gradient of u replaces L in its array and drives only the relaxation
+          // equations; the difference form of v stays in velocity_gradient for the entropy
           // production, whose pairing with the stress divergence keeps energy conserved.
           const double det = L.determinant();
           const bool usable = std::isfinite(det) && det > kMinCorrectionDeterminant;
@@ -1664,7 +1678,9 @@ class Simulation final : public SimulationBase {
       for (int i = 0; i < D; ++i)
         for (int j = 0; j < D; ++j)
           p.dudx_corrected[axes_[j] - 1][axes_[i]] = P.gradient_correction[(i * D + j) * n + a];
-      velocity_to_u_gradient(p.u, p.dudx_corrected);
+      for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
+        p.dudx_corrected[j][0] = (p.u[1] * p.dudx_corrected[j][1] + p.u[2] * p.dudx_corrected[j][2] +
+                                  p.u[3] * p.dudx_corrected[j][3]) / p.u[0];
     }
     p.tau = tau;
     p.milne = Coords::is_milne;
@@ -2245,6 +2261,7 @@ class Simulation final : public SimulationBase {
   double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
   long revivals_ = 0;                      ///< dead particles that came back to life
   std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
+  std::vector<double> correction_ugrad_;   ///< sph.gradient_correction: the difference sums of u_hat (D*D n)
   std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
   std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)
   std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)
