@@ -402,7 +402,7 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     # -7.76 GeV (-8.1e-3, nearly all in one revival at tau ~ 6.2); the rest (time stepping and
     # the jets' coupling) is at most 6.4e-3. (Before the viscous gradients were taken of
     # u_hat/gamma, the balance grew to +6.4e-2 by tau = 4.)
-    from relsph.run import step_energy_balance
+    from relsph.run import format_summary, step_energy_balance
 
     steps = r.conservation_steps
     balance = step_energy_balance(steps)
@@ -415,6 +415,44 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     scale = steps["energy"][0] + steps["deposited_energy"][-1]
     for key in ("regulator_energy", "revival_energy"):
         assert steps[key][0] == 0.0 and 0.0 < abs(steps[key][-1]) < 0.02 * scale, key
+    summary = format_summary(r)  # the summary says where the energy went
+    assert "of it regulator energy" in summary and "of it revival energy" in summary
+    assert "the rest, largest" in summary
+
+
+def test_500_GeV_dijet_without_skip_dead_conserves_energy(run_hydro: Any) -> None:
+    """The same 500 GeV di-jet with every frozen particle evolved (freezeout.skip_dead off): the
+    viscous scheme alone conserves energy to the time stepping at every step, through the jets'
+    deposit and after it, to full freeze-out (docs/sources.md, "Violent jets")."""
+    cfg = dijet_config(
+        initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
+        sph={"h": 0.1},
+        time={"tau_end": 12.0},
+        output={"times": [12.0]},
+        hydro={
+            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
+            "initial": "analytic",
+            "regulator": {"max_inverse_reynolds": 1.0},
+        },
+        freezeout={"temperature": 0.15, "skip_dead": False, "stop_when_frozen": True},
+        sources=[{"type": "dijet", "energy": 500.0}],
+    )
+    r = run_hydro(cfg, "dijet500_all").result
+    # measured: every particle frozen out at tau = 3.77 fm/c after 156 steps (19 s on 1 thread)
+    assert r.status == "ok" and r.frozen_out and r.frozen == r.particles and r.tau < 5.0
+    from relsph.run import step_energy_balance
+
+    steps = r.conservation_steps
+    balance = step_energy_balance(steps)
+    rest = step_energy_balance(steps, accounted=True)
+    late = steps["tau"] >= 2.5
+    # measured: balance +1.45e-3 at the end, at most 1.3e-2 (the first step, where the
+    # regulator scales back the initial pi next to the jets' start: +1.0e-2); without the
+    # regulator's +0.70 GeV at most 4.5e-3, and after tau = 2.5 it moves by 1.4e-4 only
+    assert abs(balance[-1]) < 3e-3
+    assert np.max(np.abs(rest)) < 6e-3
+    assert np.max(np.abs(balance[late] - balance[late][0])) < 1e-3
+    assert np.all(steps["revival_energy"] == 0.0)
 
 
 def test_config_errors() -> None:
