@@ -199,6 +199,9 @@ class Simulation final : public SimulationBase {
     initialised_ = true;
     finished_ = false;
     step_totals_.clear();
+    regulator_pending_.clear();
+    regulator_energy_ = revival_energy_ = 0.0;
+    revivals_ = 0;
     frozen_count_ = 0;
     isolated_count_ = 0;
     elements_.clear();
@@ -220,6 +223,7 @@ class Simulation final : public SimulationBase {
       auto choose_dt = [&](double) {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
+        flush_regulator_energy();  // the state regulated at the end of the last step
         if (criterion_.enabled()) detect_crossings(particles_.state.data());
         if (skip_dead_) mark_dead(particles_.state.data());
         if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
@@ -269,6 +273,7 @@ class Simulation final : public SimulationBase {
   int threads() const override { return omp_get_max_threads(); }
   long regulated() const override { return regulated_; }
   long dead() const override { return static_cast<long>(dead_count_); }
+  long revivals() const override { return revivals_; }
   long frozen() const override { return static_cast<long>(frozen_count_); }
   long isolated() const override { return isolated_count_; }
   bool finished() const override { return finished_; }
@@ -364,9 +369,10 @@ class Simulation final : public SimulationBase {
   /// numbers for any thread count.
   /// Particle a's energy and D momentum components (internal units) from the derived fields of
   /// the last evaluation, into term[0], term[n], ..., term[D n] (stride n).
-  void particle_totals(Index a, const double* y, double* term) const {
+  void particle_totals(Index a, const double* y, double* term) const { particle_totals(a, y, term, particles_.size()); }
+  /// The same with the D + 1 values `n` apart.
+  void particle_totals(Index a, const double* y, double* term, Index n) const {
     const StateLayout& L = particles_.layout;
-    const Index n = particles_.size();
     const double J = Geo::jacobian(tau_);
     const double nu = particles_.weight[a];
     if constexpr (Viscous) {
@@ -388,6 +394,7 @@ class Simulation final : public SimulationBase {
   }
 
   Conservation totals(const double* y) {
+    flush_regulator_energy();
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* S = L.specific_entropy(y);
@@ -414,6 +421,8 @@ class Simulation final : public SimulationBase {
     Conservation c;
     c.tau = tau_;
     c.energy = energy * units::hbarc;
+    c.regulator_energy = regulator_energy_ * units::hbarc;
+    c.revival_energy = revival_energy_ * units::hbarc;
     c.longitudinal_work = L.globals(y)[kLongitudinalWork] * units::hbarc;
     for (int k = 0; k < D; ++k) c.momentum.push_back(mom[k] * units::hbarc);
     c.entropy = entropy;
@@ -437,6 +446,20 @@ class Simulation final : public SimulationBase {
       for (int j = 0; j < sources_->jet_count(); ++j) c.jet_energy.push_back(gl[sources_->jet_energy_slot(j)] * units::hbarc);
     }
     return c;
+  }
+
+  /// The energy the last regulation changed, now that sigma* of the regulated state is known
+  /// (call right after an evaluation of the state at tau_; summed in particle order).
+  void flush_regulator_energy() {
+    if (regulator_pending_.empty()) return;
+    const double J = Geo::jacobian(tau_);
+    double sum = 0.0;
+    for (std::size_t a = 0; a < regulator_pending_.size(); ++a)
+      if (regulator_pending_[a] != 0.0) {
+        sum += regulator_pending_[a] * J / particles_.sigma_star[a];
+        regulator_pending_[a] = 0.0;
+      }
+    regulator_energy_ += sum;
   }
 
   /// One row of the per-step table (once per time: a snapshot and the next step's start share
@@ -493,6 +516,7 @@ class Simulation final : public SimulationBase {
     add("particles.gradient_correction", P.gradient_correction);
     add("gradient_deconvolution.residual", deconvolution_);
     add("gradient_deconvolution.usable", correction_usable_);
+    add("particles.gradient_correction_u", correction_ugrad_);
     add("particles.tau_pi", P.tau_pi);
     add("particles.tau_Pi", P.tau_Pi);
     add("particles.expansion_rate", P.expansion_rate);
@@ -548,10 +572,11 @@ class Simulation final : public SimulationBase {
     if (ceos_ && name == "chemical_potential") return {particles_.chemical_potential.data(), n, 3, n};
     if (Viscous && name == "bulk_pressure") return {L.bulk(y), n, 1, n};
     if (Viscous && name == "shear_evolved") return {L.shear(y, 0), n, kShear, n};
-    // Velocity gradients of the last evaluation, component i D + j = d_j u^i (spatial
-    // coordinate axes, the eta column divided by tau, u^eta as tau u^eta): the plain difference
-    // form (entropy production) and the one the relaxation equations use (gradient_correction,
-    // with gradient_deconvolution).
+    // Velocity gradients of the last evaluation, component i D + j = d_j of component i (spatial
+    // coordinate axes, the eta column divided by tau, the eta component as tau u^eta): the
+    // difference form of v = u_hat/gamma (entropy production; particle_state turns it into
+    // grad u) and the gradient of u_hat the relaxation equations use (gradient_correction, with
+    // gradient_deconvolution).
     if (Viscous && name == "velocity_gradient") return {particles_.velocity_gradient.data(), n, D * D, n};
     if (Viscous && settings_.gradient_correction && name == "relaxation_velocity_gradient")
       return {particles_.gradient_correction.data(), n, D * D, n};
@@ -629,7 +654,7 @@ class Simulation final : public SimulationBase {
   /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
   /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
   /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 21;
+  static constexpr int kMaxPairFields = 30;
 
   /// Pairs are evaluated in blocks of a row: the separations are gathered, then the kernel of
   /// the whole block is computed in one branch-free, vectorised loop (two pairs per sqrt and
@@ -717,8 +742,9 @@ class Simulation final : public SimulationBase {
   }
 
   /// gamma, sigma*_a = sum_b nu_b W_ab and its exact time derivative (pair pass 1); viscous
-  /// runs also the velocity gradients grad_hat_j u^i = (1/sigma*_a) sum_b nu_b (u_b - u_a)^i
-  /// grad_hat_j W_ab (§5.3, n = -1: exact for uniform flow).
+  /// runs also the velocity gradients grad_hat_j v^i = (1/sigma*_a) sum_b nu_b (v_b - v_a)^i
+  /// grad_hat_j W_ab of v = u_hat/gamma (§5.3, n = -1: exact for uniform flow; particle_state
+  /// turns them into grad_hat_j u^b).
   /// rates: a state-sized buffer whose position block receives the coordinate velocities
   /// (the update pass of an evaluation then writes the same values there as dx/dtau).
   void density_pass(const double* y, double tau, double* rates) {
@@ -751,24 +777,30 @@ class Simulation final : public SimulationBase {
       for (int k = 0; k < D; ++k) vel[k * n + a] = (k == kEta ? uh[k][a] / tau : uh[k][a]) / gamma[a];
     double* vgrad = Viscous ? particles_.velocity_gradient.data() : nullptr;
     const double inv_tau = 1.0 / tau;
-    // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (u_b - u_a)^i grad_j W, kept
-    // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W;
-    // both are finished per particle below.
+    // Outputs: sigma*, dsigma*, and (viscous) the D x D sums nu (v_b - v_a)^i grad_j W, kept
+    // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W
+    // and A^i_j = sum nu (u_b - u_a)^i grad_j W of u_hat itself (the relaxation equations keep
+    // the linear-exact gradient of u); all are finished per particle below.
     const bool correct = Viscous && settings_.gradient_correction;
     if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
       particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
     const bool deconvolve = correct && settings_.gradient_deconvolution;
     if (deconvolve) correction_usable_.resize(n);
+    if (correct) correction_ugrad_.resize(static_cast<std::size_t>(D * D) * n);
+    double* agrad = correct ? correction_ugrad_.data() : nullptr;
     if constexpr (!Viscous) pair_factors_.resize(idx.size() * Kernel::gradient_factors);
     double* out[kMaxPairFields];
     out[0] = sig;
     out[1] = dsig;
-    const int base_fields = Viscous ? (correct ? 2 + 2 * D * D : 2 + D * D) : 2;
+    const int base_fields = Viscous ? (correct ? 2 + 3 * D * D : 2 + D * D) : 2;
     if constexpr (Viscous) {
       for (int m = 0; m < D * D; ++m) out[2 + m] = vgrad + static_cast<std::size_t>(m) * n;
       if (correct)
-        for (int m = 0; m < D * D; ++m) out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
+        for (int m = 0; m < D * D; ++m) {
+          out[2 + D * D + m] = lgrad + static_cast<std::size_t>(m) * n;
+          out[2 + 2 * D * D + m] = agrad + static_cast<std::size_t>(m) * n;
+        }
     }
     const std::uint8_t* skip = rows_to_skip();
     // Freeze-out runs: the kernel weight of the OTHER unfrozen particles, sum_{b != a, live}
@@ -796,9 +828,12 @@ class Simulation final : public SimulationBase {
           ua[k] = uh[k][a];
         }
         const double nua = nu[a];
+        double va_hat[D];  // tetrad velocity u_hat/gamma (viscous gradients)
+        for (int k = 0; k < D; ++k) va_hat[k] = ua[k] / gamma[a];
         double sum = nua * w0, dsum = 0.0, lsum = 0.0;
-        double du[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a
+        double du[D][D] = {};  // sum nu_b (v_b - v_a)^i grad_j W, row a (v = u_hat/gamma)
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
+        double da[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a (gradient correction)
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
           const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
@@ -833,7 +868,7 @@ class Simulation final : public SimulationBase {
             ads[b] += nua * vg;
             if constexpr (Viscous) {
               for (int i = 0; i < D; ++i) {
-                const double dui = uh[i][b] - ua[i];
+                const double dui = uh[i][b] / gamma[b] - va_hat[i];
                 const double d = nub * dui, e = nua * dui;
                 for (int j = 0; j < D; ++j) {
                   du[i][j] += d * grad[j];
@@ -844,9 +879,12 @@ class Simulation final : public SimulationBase {
                 // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
                 for (int i = 0; i < D; ++i) {
                   const double d = -nub * dx[i], e = -nua * dx[i];
+                  const double dui = uh[i][b] - ua[i], f = nub * dui, g = nua * dui;
                   for (int j = 0; j < D; ++j) {
                     dl[i][j] += d * grad[j];
                     acc[2 + D * D + i * D + j][b] += e * grad[j];
+                    da[i][j] += f * grad[j];
+                    acc[2 + 2 * D * D + i * D + j][b] += g * grad[j];
                   }
                 }
               }
@@ -861,7 +899,10 @@ class Simulation final : public SimulationBase {
             for (int j = 0; j < D; ++j) acc[2 + i * D + j][a] += du[i][j];
           if (correct)
             for (int i = 0; i < D; ++i)
-              for (int j = 0; j < D; ++j) acc[2 + D * D + i * D + j][a] += dl[i][j];
+              for (int j = 0; j < D; ++j) {
+                acc[2 + D * D + i * D + j][a] += dl[i][j];
+                acc[2 + 2 * D * D + i * D + j][a] += da[i][j];
+              }
         }
       }
     });
@@ -877,11 +918,11 @@ class Simulation final : public SimulationBase {
           Eigen::Matrix<double, D, D> A, L;
           for (int i = 0; i < D; ++i)
             for (int j = 0; j < D; ++j) {
-              A(i, j) = vgrad[(i * D + j) * n + a];
+              A(i, j) = agrad[(i * D + j) * n + a];
               L(i, j) = lgrad[(i * D + j) * n + a] * inv_sum;
             }
-          // The corrected gradient replaces L in its array and drives only the relaxation
-          // equations; the plain difference form stays in velocity_gradient for the entropy
+          // The corrected gradient of u replaces L in its array and drives only the relaxation
+          // equations; the difference form of v stays in velocity_gradient for the entropy
           // production, whose pairing with the stress divergence keeps energy conserved.
           const double det = L.determinant();
           const bool usable = std::isfinite(det) && det > kMinCorrectionDeterminant;
@@ -1148,6 +1189,7 @@ class Simulation final : public SimulationBase {
   /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
   void mark_dead(const double* y) {
     const Index n = particles_.size();
+    const bool rows_were_skipped = rows_to_skip() != nullptr;  // in the evaluation just done
     was_dead_.swap(dead_);
     if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
     dead_.assign(n, 0);
@@ -1181,6 +1223,28 @@ class Simulation final : public SimulationBase {
     dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
     for (Index a = 0; a < n; ++a)
       if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
+    // A particle that revives was skipped in the evaluation just done: its EoS, stresses (and,
+    // where its row was skipped, sigma*) are those of its death. Bring them up to date before
+    // the totals and the jets read them, and count the jump of its energy from the one it was
+    // carried with while dead (Conservation::revival_energy).
+    Index revived = 0;
+    for (Index a = 0; a < n; ++a) revived += was_dead_[a] && !dead_[a];
+    if (revived == 0) return;
+    if (rows_were_skipped) {
+      const std::int64_t builds = skip_row_builds_;
+      skip_row_builds_ = -1;  // no row skipped
+      revival_rates_.resize(static_cast<std::size_t>(D) * n);  // takes the coordinate velocities
+      density_pass(y, tau_, revival_rates_.data());
+      skip_row_builds_ = builds;
+    }
+    thermo_pass(y, tau_);
+    double term[1 + D];
+    for (Index a = 0; a < n; ++a)
+      if (was_dead_[a] && !dead_[a]) {
+        particle_totals(a, y, term, 1);
+        revival_energy_ += term[0] - dead_totals_[a];
+      }
+    revivals_ += revived;
   }
 
   /// Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
@@ -1706,6 +1770,24 @@ class Simulation final : public SimulationBase {
     return tc;
   }
 
+  /// The SPH sums give G^i_j = grad_hat_j v^i of the velocity v = u_hat/gamma (the velocity
+  /// that moves the particles and enters dsigma*/dtau); g[j][i] holds it on entry. Replaced
+  /// in place by grad_hat_j u^b through the chain rule, u^i = gamma v^i with
+  /// grad gamma = gamma^3 v.grad v. With this gradient pi:sigma and Pi theta in the entropy
+  /// production are exactly the adjoint of the stress divergence's work on v, so that the
+  /// semi-discrete equations conserve energy; the difference form of u_hat itself differs from
+  /// it at second order in the velocity difference, which next to fluid at gamma >> 1 made the
+  /// viscous runs gain energy (docs/sources.md, "Violent jets"). u_b grad u^b = 0 exactly.
+  static void velocity_to_u_gradient(const double (&u)[4], double (&g)[3][4]) {
+    const double gamma = u[0], g3 = gamma * gamma * gamma;
+    const double v[4] = {1.0, u[1] / gamma, u[2] / gamma, u[3] / gamma};
+    for (int j = 0; j < 3; ++j) {
+      const double dgamma = g3 * (v[1] * g[j][1] + v[2] * g[j][2] + v[3] * g[j][3]);
+      for (int i = 1; i < 4; ++i) g[j][i] = gamma * g[j][i] + v[i] * dgamma;
+      g[j][0] = dgamma;
+    }
+  }
+
   /// Everything viscous::rates needs for particle a (after density and thermo passes).
   viscous::ParticleState particle_state(Index a, const double* y, double tau) const {
     const StateLayout& L = particles_.layout;
@@ -1717,8 +1799,7 @@ class Simulation final : public SimulationBase {
       for (double& v : row) v = 0.0;
     for (int i = 0; i < D; ++i)
       for (int j = 0; j < D; ++j) p.dudx[axes_[j] - 1][axes_[i]] = P.velocity_gradient[(i * D + j) * n + a];
-    for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
-      p.dudx[j][0] = (p.u[1] * p.dudx[j][1] + p.u[2] * p.dudx[j][2] + p.u[3] * p.dudx[j][3]) / p.u[0];
+    velocity_to_u_gradient(p.u, p.dudx);
     p.corrected = settings_.gradient_correction;
     if (p.corrected) {
       for (auto& row : p.dudx_corrected)
@@ -1726,7 +1807,7 @@ class Simulation final : public SimulationBase {
       for (int i = 0; i < D; ++i)
         for (int j = 0; j < D; ++j)
           p.dudx_corrected[axes_[j] - 1][axes_[i]] = P.gradient_correction[(i * D + j) * n + a];
-      for (int j = 0; j < 3; ++j)
+      for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
         p.dudx_corrected[j][0] = (p.u[1] * p.dudx_corrected[j][1] + p.u[2] * p.dudx_corrected[j][2] +
                                   p.u[3] * p.dudx_corrected[j][3]) / p.u[0];
     }
@@ -1868,28 +1949,38 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     double* y = particles_.state.data();
     long actions = 0;
+    // The change of nu T^{tau tau} each action causes (pi^{00} scales with pi; Pi enters as
+    // Pi (gamma^2 - 1)), over sigma* once the next evaluation has it (flush_regulator_energy).
+    // Dead particles are left out: the totals carry them at their energy at death.
+    regulator_pending_.resize(n, 0.0);
 #pragma omp parallel for schedule(static) reduction(+ : actions) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       const double P = particles_.pressure[a];
+      double u[4];
+      tetrad_velocity(y, a, u);
+      double dT00 = 0.0;
       if (settings_.shear && max_shear > 0.0) {
-        double u[4], p5[kShear], pi[4][4] = {};
-        tetrad_velocity(y, a, u);
+        double p5[kShear], pi[4][4] = {};
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
         viscous::reconstruct_shear<double>(u, p5, pi);
         const double norm = std::sqrt(std::max(0.0, viscous::contract(pi, pi)));
         if (norm > max_shear * P) {
           const double f = max_shear * P / norm;
           for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] *= f;
+          dT00 += (f - 1.0) * pi[0][0];
           ++actions;
         }
       }
       if (settings_.bulk && max_bulk > 0.0) {
         const double Pi = L.bulk(y)[a];
         if (std::abs(Pi) > max_bulk * P) {
-          L.bulk(y)[a] = std::copysign(max_bulk * P, Pi);
+          const double bounded = std::copysign(max_bulk * P, Pi);
+          L.bulk(y)[a] = bounded;
+          dT00 += (bounded - Pi) * (u[0] * u[0] - 1.0);
           ++actions;
         }
       }
+      if (!is_dead(a)) regulator_pending_[a] += particles_.weight[a] * dT00;
     }
     regulated_ += actions;
     if (actions > 0) refreshed_steps_ = -1;
@@ -2298,6 +2389,12 @@ class Simulation final : public SimulationBase {
   double last_dt_ = 0.0;
   long steps_ = 0;
   long regulated_ = 0;
+  std::vector<double> regulator_pending_;  ///< nu Delta T^{tau tau} of the last regulation, per particle
+  double regulator_energy_ = 0.0;          ///< cumulative (internal units; Conservation::regulator_energy)
+  double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
+  long revivals_ = 0;                      ///< dead particles that came back to life
+  std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
+  std::vector<double> correction_ugrad_;   ///< sph.gradient_correction: the difference sums of u_hat (D*D n)
   std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
   std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)
   std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)
