@@ -87,6 +87,10 @@ def main(argv=None) -> int:
         s = fwd["entropy_density"]
         t_s, ent = best(lambda: eos.from_entropy_densities(s, nB, nS, nQ))
         t_sw, ent_w = best(lambda: eos.from_entropy_densities(1.01 * s, 1.01 * nB, 1.01 * nS, 1.01 * nQ, guess=guess))
+        # the engine's guess: the previous solution moved along the isentrope, T (s/s_old)^cs2
+        # and mu by the same factor (charged_thermo_pass)
+        moved = guess * (1.01 ** fwd["cs2"])[:, None]
+        t_si, ent_i = best(lambda: eos.from_entropy_densities(1.01 * s, 1.01 * nB, 1.01 * nS, 1.01 * nQ, guess=moved))
         results[name] = {
             "points": int(k),
             "forward_per_s": k / t_fwd,
@@ -94,6 +98,9 @@ def main(argv=None) -> int:
             "warm_per_s": k / t_warm,
             "entropy_cold_per_s": k / t_s,
             "entropy_warm_per_s": k / t_sw,
+            "entropy_isentrope_per_s": k / t_si,
+            "entropy_isentrope_mean_evaluations": float(ent_i["iterations"].mean()),
+            "entropy_isentrope_ok_fraction": float((ent_i["status"] == 0).mean()),
             "cold_mean_evaluations": float(cold["iterations"].mean()),
             "warm_mean_evaluations": float(warm["iterations"].mean()),
             "entropy_cold_mean_evaluations": float(ent["iterations"].mean()),
@@ -109,7 +116,8 @@ def main(argv=None) -> int:
             f"({r['cold_mean_evaluations']:.2f} evals)  warm {r['warm_per_s']:10.3g}/s "
             f"({r['warm_mean_evaluations']:.2f} evals)  from s cold {r['entropy_cold_per_s']:10.3g}/s "
             f"({r['entropy_cold_mean_evaluations']:.2f})  warm {r['entropy_warm_per_s']:10.3g}/s "
-            f"({r['entropy_warm_mean_evaluations']:.2f})"
+            f"({r['entropy_warm_mean_evaluations']:.2f})  isentrope {r['entropy_isentrope_per_s']:10.3g}/s "
+            f"({r['entropy_isentrope_mean_evaluations']:.2f})"
         )
     record = {
         "benchmark": "eos_inversion",
