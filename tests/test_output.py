@@ -192,7 +192,7 @@ def test_viscous_layout_units_and_summary(tmp_path: Path) -> None:
     assert set(result.maxima) == {"inverse_reynolds_shear", "inverse_reynolds_bulk", "knudsen_shear", "knudsen_bulk"}
     text = format_summary(result)
     assert re.search(r"viscosity\s+shear, initial state analytic\n", text)
-    assert re.search(r"entropy production\s+[+-]\d\.\d{3}e[+-]\d+ \(relative\)", text)
+    assert re.search(r"\n    entropy\s+[+-]\d\.\d{3}e[+-]\d+ \(relative\)", text) and "entropy production" not in text
     assert re.search(r"max inverse Reynolds\s+shear \d\.\d{3}e[+-]\d+\n", text)
     assert re.search(r"max Knudsen\s+shear \d\.\d{3}e[+-]\d+\n", text)
     assert re.search(rf"regulator actions\s+{result.regulated}\n", text)
@@ -217,7 +217,8 @@ def test_summary_viscous_numbers() -> None:
                           "knudsen_bulk": 2.0}, **base)
     text = format_summary(r)
     assert "viscosity            shear + bulk, initial state navier_stokes" in text
-    assert "entropy production           +2.500e-01 (relative)" in text
+    # the entropy change (the viscous production) is printed once, with the conserved totals
+    assert text.count("+2.500e-01 (relative)") == 1 and "entropy                      +2.500e-01 (relative)" in text
     assert "max inverse Reynolds         shear 5.000e-01, bulk 2.500e-01" in text
     assert "max Knudsen                  shear 1.250e-01, bulk 2.000e+00" in text
     assert "causality (last snapshot)    causal 8, undetermined 1, acausal 1" in text

@@ -740,7 +740,6 @@ def format_summary(result: RunResult) -> str:
         )
         lines += [
             f"  viscosity            {' + '.join(sectors)}, initial state {result.viscous_initialisation}",
-            f"    entropy production           {_fmt(changes.get('entropy', math.nan), '+.3e')} (relative)",
             f"    max inverse Reynolds         {both('inverse_reynolds')}",
             f"    max Knudsen                  {both('knudsen')}",
             f"    causality (last snapshot)    {counts}",
