@@ -332,6 +332,24 @@ def test_random_direction_is_reproducible() -> None:
     assert cfg.sources[0].tau_form == 1.0 and cfg.sources[0].slab_width == 0.1  # defaults resolved
 
 
+def dijet500_config(skip_dead: bool, times: list[float]) -> dict[str, Any]:
+    """A 500 GeV di-jet (§8 as stated, no flow factor) in viscous (2+1)D Gubser flow, spacing
+    0.05 fm, h 0.1 fm, run until every particle has frozen out at 150 MeV."""
+    return dijet_config(
+        initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
+        sph={"h": 0.1},
+        time={"tau_end": 12.0},
+        output={"times": times},
+        hydro={
+            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
+            "initial": "analytic",
+            "regulator": {"max_inverse_reynolds": 1.0},
+        },
+        freezeout={"temperature": 0.15, "skip_dead": skip_dead, "stop_when_frozen": True},
+        sources=[{"type": "dijet", "energy": 500.0}],
+    )
+
+
 @pytest.mark.slow
 def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> None:
     """A 500 GeV di-jet (§8 as stated: no flow factor) in viscous (2+1)D Gubser flow (spacing
@@ -344,20 +362,7 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     fluid; particles isolated from the live fluid (the other unfrozen particles weigh less in
     their kernel than they do) freeze out where they are instead of cooling only as tau^(-1/3)
     under their own kernel's density; dead particles stream freely and do not limit the step."""
-    cfg = dijet_config(
-        initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
-        sph={"h": 0.1},
-        time={"tau_end": 12.0},
-        output={"times": [2.0, 12.0]},
-        hydro={
-            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
-            "initial": "analytic",
-            "regulator": {"max_inverse_reynolds": 1.0},
-        },
-        freezeout={"temperature": 0.15, "skip_dead": True, "stop_when_frozen": True},
-        sources=[{"type": "dijet", "energy": 500.0}],
-    )
-    run = run_hydro(cfg, "dijet500")
+    run = run_hydro(dijet500_config(skip_dead=True, times=[2.0, 12.0]), "dijet500")
     r = run.result
     # ended by freeze-out, not by tau_end: measured at tau = 6.26 fm/c after 421 steps (30 s on
     # 1 thread)
@@ -424,20 +429,7 @@ def test_500_GeV_dijet_without_skip_dead_conserves_energy(run_hydro: Any) -> Non
     """The same 500 GeV di-jet with every frozen particle evolved (freezeout.skip_dead off): the
     viscous scheme alone conserves energy to the time stepping at every step, through the jets'
     deposit and after it, to full freeze-out (docs/sources.md, "Violent jets")."""
-    cfg = dijet_config(
-        initial_conditions={"type": "gubser", "tau0": 1.0, "spacing": 0.05, "extent": 5.0, "viscous": True},
-        sph={"h": 0.1},
-        time={"tau_end": 12.0},
-        output={"times": [12.0]},
-        hydro={
-            "shear": {"model": "constant", "eta_over_s": 0.2, "second_order": "israel-stewart"},
-            "initial": "analytic",
-            "regulator": {"max_inverse_reynolds": 1.0},
-        },
-        freezeout={"temperature": 0.15, "skip_dead": False, "stop_when_frozen": True},
-        sources=[{"type": "dijet", "energy": 500.0}],
-    )
-    r = run_hydro(cfg, "dijet500_all").result
+    r = run_hydro(dijet500_config(skip_dead=False, times=[12.0]), "dijet500_all").result
     # measured: every particle frozen out at tau = 3.77 fm/c after 156 steps (19 s on 1 thread)
     assert r.status == "ok" and r.frozen_out and r.frozen == r.particles and r.tau < 5.0
     from relsph.run import step_energy_balance
