@@ -300,7 +300,7 @@ class SPHConfig(_Section):
     gradient_correction: bool = Field(
         False,
         description="viscous runs: velocity gradients exact for linear flow on a distorted particle "
-        "set, in the relaxation equations (more accurate pi, +16 % CPU; docs/validation.md)",
+        "set, in the relaxation equations (more accurate pi, +19 % CPU; docs/validation.md)",
     )
     gradient_deconvolution: bool = Field(
         False,
