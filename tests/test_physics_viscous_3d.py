@@ -54,8 +54,12 @@ def test_milne_3d_bjorken_centre_matches_1d() -> None:
     np.testing.assert_allclose(snap3["shear_stress"][c3, 7], snap3["shear_stress"][c3, 4], rtol=1e-9)
 
 
-def test_cartesian_3d_viscous_blob_conserves_momentum_and_produces_entropy() -> None:
+def blob_run(gradients: str) -> tuple[list[dict], dict]:
+    """A viscous (shear + bulk) Gaussian blob moving at v = (0.2, -0.1, 0.05) in (3+1)D Cartesian
+    coordinates, to t = 0.6 fm/c; `gradients` picks plain / corrected / corrected + deconvolved."""
     s = _shear_settings(3, "cartesian")
+    s.gradient_correction = gradients != "plain"
+    s.gradient_deconvolution = gradients == "deconvolved"
     s.bulk, s.bulk_model, s.zeta_over_s = True, "constant", 0.05
     s.eos_type, s.eos_cs2 = "constant_cs2", 0.25
     s.h, s.tau0, s.dt, s.integrator = 0.5, 0.0, 0.02, "rk2"
@@ -71,12 +75,26 @@ def test_cartesian_3d_viscous_blob_conserves_momentum_and_produces_entropy() -> 
     for t in (0.2, 0.4, 0.6):
         sim.advance(t)
         rows.append(sim.conservation())
+    return rows, sim.snapshot()
+
+
+@pytest.fixture(scope="module")
+def blob_runs() -> dict[str, tuple[list[dict], dict]]:
+    return {g: blob_run(g) for g in ("plain", "corrected", "deconvolved")}
+
+
+@pytest.mark.parametrize("gradients", ["plain", "corrected", "deconvolved"])
+def test_cartesian_3d_viscous_blob_conserves_momentum_and_produces_entropy(
+    blob_runs: dict[str, tuple[list[dict], dict]], gradients: str
+) -> None:
+    """Also with sph.gradient_correction and gradient_deconvolution: they change the gradient the
+    relaxation equations see, not the pair-antisymmetric forces."""
+    rows, snap = blob_runs[gradients]
     p0 = rows[0]["momentum"]
     for row in rows[1:]:
         np.testing.assert_allclose(row["momentum"], p0, rtol=0, atol=2e-6 * abs(rows[0]["energy"]))
     entropy = np.array([r["entropy"] for r in rows])
     assert np.all(np.diff(entropy) > 0), entropy
-    snap = sim.snapshot()
     # transversality u_mu pi^{mu nu} = 0 and tracelessness, kept exactly by the reconstruction
     pi = snap["shear_stress"]
     uu = np.c_[np.sqrt(1 + np.sum(snap["u"] ** 2, axis=1)), snap["u"]]
@@ -88,3 +106,13 @@ def test_cartesian_3d_viscous_blob_conserves_momentum_and_produces_entropy() -> 
     trace = np.einsum("a,naa->n", metric, full)
     scale = np.max(np.abs(pi))
     assert np.max(np.abs(transverse)) < 1e-10 * scale and np.max(np.abs(trace)) < 1e-10 * scale
+
+
+def test_cartesian_3d_gradient_options_change_pi(blob_runs: dict[str, tuple[list[dict], dict]]) -> None:
+    """Each option acts in (3+1)D: pi differs from the run without it, by less than the
+    smoothing error of a blob resolved by two smoothing lengths per width."""
+    pi = {g: run[1]["shear_stress"] for g, run in blob_runs.items()}
+    scale = np.max(np.abs(pi["plain"]))
+    for a, b in (("plain", "corrected"), ("corrected", "deconvolved")):
+        change = np.max(np.abs(pi[a] - pi[b])) / scale
+        assert 1e-4 < change < 0.3, (a, b, change)  # measured 0.108 and 0.051
