@@ -27,6 +27,11 @@ class HydroRun:
                 return data
         raise KeyError(f"no snapshot at tau = {tau}; have {[t for t, _ in self.snapshots]}")
 
+    def energy_drift(self) -> float:
+        """Largest relative change of energy + longitudinal work over the snapshots."""
+        total = self.conservation["energy"] + self.conservation["longitudinal_work"]
+        return float(np.max(np.abs(total / total[0] - 1)))
+
 
 def read_run(path: Path) -> tuple[list[tuple[float, dict[str, np.ndarray]]], dict[str, np.ndarray]]:
     """Snapshots (``snapshots/NNNN`` groups, attribute ``tau``) and the ``conservation`` table."""

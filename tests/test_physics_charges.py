@@ -111,10 +111,7 @@ def test_vgcc_gradient_options(vgcc_runs: dict[str, HydroRun]) -> None:
                 assert err[key] < max(1.1 * plain[key], 1e-3), (key, err, plain)
     charges = run.conservation["charges"]
     np.testing.assert_allclose(charges, np.broadcast_to(charges[0], charges.shape), rtol=1e-13, atol=0)
-    drift = {}
-    for name in ("BSQ", "BSQ_plain"):
-        total = vgcc_runs[name].conservation["energy"] + vgcc_runs[name].conservation["longitudinal_work"]
-        drift[name] = np.max(np.abs(total / total[0] - 1))
+    drift = {name: vgcc_runs[name].energy_drift() for name in ("BSQ", "BSQ_plain")}
     assert drift["BSQ"] < 5e-5 and drift["BSQ"] < 2 * drift["BSQ_plain"], drift  # measured 1.55e-5 / 1.43e-5
 
 
@@ -135,8 +132,7 @@ def test_vgcc_charges_conserved(vgcc_runs: dict[str, HydroRun], case: str) -> No
         else:
             assert charges[0, X] != 0.0 and np.sign(charges[0, X]) == np.sign(MU_OVER_T[case][X])
             np.testing.assert_allclose(charges[:, X], charges[0, X], rtol=1e-13, atol=0)
-    total = run.conservation["energy"] + run.conservation["longitudinal_work"]
-    assert np.max(np.abs(total / total[0] - 1)) < 1e-4  # measured 1.7e-5
+    assert run.energy_drift() < 1e-4  # measured 1.7e-5
     text = format_summary(run.result)
     assert "charge B" in text
 

@@ -219,6 +219,16 @@ def test_viscous_gubser_converges(gubser_runs: dict[str, HydroRun], tau: float) 
         assert fine[key] < 0.7 * coarse[key], (key, coarse, fine)
 
 
+def assert_gradients_improve(base: HydroRun, better: HydroRun, bounds: tuple[float, float], unchanged: float) -> None:
+    """pi^xx of `better` within bounds[0] / bounds[1] at tau = 1.5 / 2 and below 0.9 x that of
+    `base`, tau^2 pi^etaeta below 0.8 x, T and u^x below `unchanged` x those of `base`."""
+    for tau, bound in zip((1.5, 2.0), bounds):
+        p, c = gubser_errors(base, tau), gubser_errors(better, tau)
+        assert c["pi_xx"] < bound and c["pi_xx"] < 0.9 * p["pi_xx"], (tau, p, c)
+        assert c["pi_etaeta"] < 0.8 * p["pi_etaeta"], (tau, p, c)
+        assert c["T"] < unchanged * p["T"] and c["ux"] < unchanged * p["ux"], (tau, p, c)
+
+
 @pytest.mark.slow
 def test_viscous_gubser_gradient_correction(gubser_runs: dict[str, HydroRun]) -> None:
     """sph.gradient_correction: the linear-exact velocity gradient in the relaxation equations
@@ -229,15 +239,8 @@ def test_viscous_gubser_gradient_correction(gubser_runs: dict[str, HydroRun]) ->
     # measured pi^xx: 1.48 -> 1.21 % (tau 1.5), 2.61 -> 2.20 % (tau 2); tau^2 pi^etaeta
     # 0.78 -> 0.54 %, 1.20 -> 0.75 %; T and u^x nearly unchanged (tau 1.5: 0.112 -> 0.117 %,
     # 0.165 -> 0.174 %; tau 2: 0.244 -> 0.255 %, 0.254 -> 0.259 %)
-    for tau, bound in ((1.5, 0.014), (2.0, 0.025)):
-        p, c = gubser_errors(plain, tau), gubser_errors(corrected, tau)
-        assert c["pi_xx"] < bound and c["pi_xx"] < 0.9 * p["pi_xx"], (tau, p, c)
-        assert c["pi_etaeta"] < 0.8 * p["pi_etaeta"], (tau, p, c)
-        assert c["T"] < 1.1 * p["T"] and c["ux"] < 1.1 * p["ux"], (tau, p, c)
-    drift = {}
-    for name, run in (("plain", plain), ("corrected", corrected)):
-        total = run.conservation["energy"] + run.conservation["longitudinal_work"]
-        drift[name] = np.max(np.abs(total / total[0] - 1))
+    assert_gradients_improve(plain, corrected, (0.014, 0.025), 1.1)
+    drift = {"plain": plain.energy_drift(), "corrected": corrected.energy_drift()}
     assert drift["corrected"] < 1.2 * drift["plain"] and drift["corrected"] < 3e-5, drift  # measured 1.51e-5 / 1.53e-5
 
 
@@ -249,13 +252,8 @@ def test_viscous_gubser_gradient_deconvolution(gubser_runs: dict[str, HydroRun])
     corrected, deconvolved = gubser_runs["fine_corrected"], gubser_runs["fine_deconvolved"]
     # measured pi^xx: 1.21 -> 1.01 % (tau 1.5), 2.20 -> 1.68 % (tau 2); tau^2 pi^etaeta
     # 0.54 -> 0.35 %, 0.75 -> 0.52 %; T 0.25 %, u^x 0.26 % at tau 2 (unchanged)
-    for tau, bound in ((1.5, 0.012), (2.0, 0.02)):
-        c, d = gubser_errors(corrected, tau), gubser_errors(deconvolved, tau)
-        assert d["pi_xx"] < bound and d["pi_xx"] < 0.9 * c["pi_xx"], (tau, c, d)
-        assert d["pi_etaeta"] < 0.8 * c["pi_etaeta"], (tau, c, d)
-        assert d["T"] < 1.05 * c["T"] and d["ux"] < 1.05 * c["ux"], (tau, c, d)
-    total = deconvolved.conservation["energy"] + deconvolved.conservation["longitudinal_work"]
-    assert np.max(np.abs(total / total[0] - 1)) < 3e-5  # measured 1.51e-5 (as plain and corrected)
+    assert_gradients_improve(corrected, deconvolved, (0.012, 0.02), 1.05)
+    assert deconvolved.energy_drift() < 3e-5  # measured 1.51e-5 (as plain and corrected)
 
 
 @pytest.mark.slow
