@@ -82,6 +82,15 @@ PressureDerivatives pressure_derivatives(const ChargedEquationOfState& eos, doub
   return std::visit([&](const auto& f) { return f.derivatives(T, mu); }, eos);
 }
 
+bool solved_iteratively(const ChargedEquationOfState& eos) {
+  return std::visit(
+      [](const auto& e) {
+        using F = std::decay_t<decltype(e)>;
+        return !(std::is_same_v<F, ChargedConformalEoS> || std::is_same_v<F, ConformalDiagonalEoS>);
+      },
+      eos);
+}
+
 const char* family_name(const ChargedEquationOfState& eos) {
   switch (eos.index()) {
     case 0: return "conformal";

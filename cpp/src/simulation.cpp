@@ -1109,7 +1109,7 @@ class Simulation final : public SimulationBase {
     // solution moved along its isentrope: with s/n fixed and mu/T nearly so, d ln T = c_s^2 d ln s,
     // so T -> T (s_new/s_old)^{c_s^2}, mu -> mu T_new/T_old. It saves about one of the four pressure
     // evaluations a 1 % change of the densities costs from the unmoved guess (docs/performance.md).
-    const bool predict = ceos_->index() >= 2;
+    const bool predict = solved_iteratively(*ceos_);
     Index bad = n;
 #pragma omp parallel reduction(min : bad) if (n > kParallelMin)
     {

@@ -56,5 +56,8 @@ PressureDerivatives pressure_derivatives(const ChargedEquationOfState& eos, doub
 
 /// Name of the family held ("conformal", "conformal_diagonal", "tanh_conformal", "lattice", "ladder").
 const char* family_name(const ChargedEquationOfState& eos);
+/// Whether the family inverts (s, n) iteratively, from a guess (tanh_conformal, lattice, the
+/// ladder), rather than in closed form (conformal, conformal_diagonal).
+bool solved_iteratively(const ChargedEquationOfState& eos);
 
 }  // namespace relsph
