@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -16,9 +17,17 @@ def isolated_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     folder, also for the CLI subprocesses (they inherit the environment): no test reads or writes
     a file outside the repository and pytest's tmp_path."""
     cache = tmp_path_factory.mktemp("relsph-cache")
+    scratch = tmp_path_factory.mktemp("scratch")
     mp = pytest.MonkeyPatch()
     mp.delenv("RELSPH_EOS_TABLE", raising=False)
     mp.setenv("RELSPH_CACHE_DIR", str(cache))
+    # Everything else that libraries write by default outside the repository: temporary files
+    # (also dask's worker scratch space), matplotlib's font cache, XDG caches and configs.
+    for var, sub in (("TMPDIR", "tmp"), ("MPLCONFIGDIR", "matplotlib"), ("XDG_CACHE_HOME", "xdg-cache"),
+                     ("XDG_CONFIG_HOME", "xdg-config"), ("DASK_TEMPORARY_DIRECTORY", "dask")):
+        (scratch / sub).mkdir()
+        mp.setenv(var, str(scratch / sub))
+    mp.setattr(tempfile, "tempdir", str(scratch / "tmp"))
     yield cache
     mp.undo()
 

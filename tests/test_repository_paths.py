@@ -30,3 +30,35 @@ def test_no_machine_paths_in_sources() -> None:
             for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
                 found += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in machine_paths(line)]
     assert not found, "machine-specific paths:\n" + "\n".join(found)
+
+
+def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
+    """A lattice-EoS run, a check and a plot with a home directory that does not exist: every file
+    relsph writes lands in the run folder or the given cache and temporary folders."""
+    import os
+    import subprocess
+    import sys
+
+    import yaml
+
+    work, tmp = tmp_path / "work", tmp_path / "tmp"
+    work.mkdir(), tmp.mkdir()
+    config = {
+        "dimension": 1, "coordinates": "milne", "threads": 1,
+        "initial_conditions": {"type": "bjorken", "eta_max": 1.0, "spacing_eta": 0.1},
+        "eos": {"type": "lattice"},
+        "time": {"tau_end": 0.62, "dt": 0.01},
+        "output": {"file": "tiny.h5"},
+    }
+    (work / "c.yaml").write_text(yaml.safe_dump(config))
+    env = {k: v for k, v in os.environ.items()
+           if k not in {"RELSPH_CACHE_DIR", "XDG_CACHE_HOME", "XDG_CONFIG_HOME", "MPLCONFIGDIR"}}
+    # matplotlib's own font cache is matplotlib's business: pointed at the temporary folder.
+    env.update(HOME=str(tmp_path / "no-home"), TMPDIR=str(tmp), RELSPH_CACHE_DIR=str(tmp / "cache"),
+               MPLCONFIGDIR=str(tmp / "matplotlib"))
+    for args in (["check", "c.yaml"], ["run", "c.yaml", "--quiet"], ["plot", "tiny.h5", "--out", "p.png"]):
+        proc = subprocess.run([sys.executable, "-m", "relsph", *args], cwd=work, env=env,
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, (args, proc.stderr)
+    assert not (tmp_path / "no-home").exists()
+    assert {p.name for p in work.iterdir()} == {"c.yaml", "tiny.h5", "p.png"}
