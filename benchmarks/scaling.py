@@ -42,19 +42,19 @@ def _job(job: dict) -> dict:
     s = _core.Settings()
     s.threads = job["threads"]
     if job.get("skin") is not None:
-        s.skin = job["skin"]
+        s.sph.skin = job["skin"]
     if job["case"].startswith("gubser"):
         spacing = job["spacing"]
-        s.dimension, s.coordinates, s.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
+        s.dimension, s.coordinates, s.sph.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
         if job["case"] == "gubser_viscous":
-            s.shear, s.eta_over_s = True, 0.2
-            s.tau_pipi_ratio = s.lambda_piPi_ratio = s.phi7_ratio = 0.0
-            s.vorticity = False
+            s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
+            s.hydro.shear.coefficients.tau_pipi = s.hydro.shear.coefficients.lambda_piPi = s.hydro.shear.coefficients.phi7 = 0.0
+            s.hydro.shear.coefficients.vorticity = False
         pos, u, vol, values = gubser_lattice(job["particles"], spacing)
         field = "temperature"
     else:  # 3D Cartesian blob
         spacing = job["spacing"]
-        s.dimension, s.coordinates, s.h, s.tau0 = 3, "cartesian", 2 * spacing, 0.0
+        s.dimension, s.coordinates, s.sph.h, s.tau0 = 3, "cartesian", 2 * spacing, 0.0
         n_side = int(round(job["particles"] ** (1 / 3)))
         g = (np.arange(n_side) - (n_side - 1) / 2) * spacing
         P = np.stack([m.ravel() for m in np.meshgrid(g, g, g, indexing="ij")], axis=1)

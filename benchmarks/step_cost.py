@@ -33,7 +33,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from scenes import gubser_lattice  # noqa: E402
+from scenes import gubser_lattice, set_setting  # noqa: E402
 
 
 def _load_core(package_dir: str | None):
@@ -56,19 +56,22 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
     spacing = 0.05
     s = core.Settings()
     s.threads = 1
-    s.dimension, s.coordinates, s.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
+    s.dimension, s.coordinates, s.tau0 = 2, "milne", 1.0
+    set_setting(s, "sph.h", 2 * spacing)
     if case == "viscous":
-        s.shear, s.eta_over_s = True, 0.2
-        s.tau_pipi_ratio = s.lambda_piPi_ratio = s.phi7_ratio = 0.0
-        s.vorticity = False
-        s.max_inverse_reynolds = 5.0
+        set_setting(s, "hydro.shear.model", "constant")
+        set_setting(s, "hydro.shear.eta_over_s", 0.2)
+        for name in ("tau_pipi", "lambda_piPi", "phi7"):
+            set_setting(s, f"hydro.shear.coefficients.{name}", 0.0)
+        set_setting(s, "hydro.shear.coefficients.vorticity", False)
+        set_setting(s, "hydro.regulator.max_inverse_reynolds", 5.0)
     if skin is not None:
-        s.skin = skin
+        set_setting(s, "sph.skin", skin)
     if correction:  # True, or "deconvolved" for the linear correction plus the deconvolution step
-        s.gradient_correction = True
-        s.gradient_deconvolution = correction == "deconvolved"
-    if sort and hasattr(s, "sort_particles"):
-        s.sort_particles = True
+        set_setting(s, "sph.gradient_correction", True)
+        set_setting(s, "sph.gradient_deconvolution", correction == "deconvolved")
+    if sort:
+        set_setting(s, "sph.sort_particles", True)
     pos, u, vol, T = gubser_lattice(particles, spacing)
     if shuffle:  # the lattice handed over in a random order (as from a sampled initial state)
         order = np.random.default_rng(1).permutation(len(T))
@@ -83,7 +86,7 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
     n, taken = sim.n_particles, sim.steps - steps0
     phases = {k: v - phases0[k] for k, v in sim.timings()}
     return {"us_per_particle_step": wall * 1e6 / (n * taken), "particles": n, "steps": taken,
-            "neighbour_rebuilds": sim.neighbour_rebuilds, "skin": s.skin, "phases_seconds": phases}
+            "neighbour_rebuilds": sim.neighbour_rebuilds, "skin": (s.sph if hasattr(s, "sph") else s).skin, "phases_seconds": phases}
 
 
 def main() -> None:

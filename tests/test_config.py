@@ -920,35 +920,53 @@ def test_make_settings_maps_every_hydro_key() -> None:
     )
     s = make_settings(cfg, _core)
     expected = {
-        "eos_type": "constant_cs2", "eos_c": 3.0, "eos_cs2": 0.2, "eos_T_ref": 0.17, "relaxation_factor": 0.3,
-        "shear": True, "shear_model": "piecewise", "eta_over_s": 0.1, "T_kink": 0.16, "slope_low": -1.0,
-        "slope_high": 2.0, "eta_from_enthalpy": True, "tau_pi_coefficient": 4.0,
-        "delta_pipi_ratio": 4 / 3, "tau_pipi_ratio": 10 / 7, "lambda_piPi_ratio": 6 / 5, "phi6_ratio": 0.0,
-        "phi7_ratio": 9 / 70, "vorticity": True,
-        "bulk": True, "bulk_model": "peaked", "zeta_over_s": 0.05, "bulk_power": 1.5, "T_peak": 0.18, "width": 0.02,
-        "skew": 0.3, "tau_Pi_coefficient": 0.1, "tau_Pi_min": 0.2, "delta_PiPi_ratio": 2 / 3,
-        "lambda_Pipi_ratio": 0.0, "phi1_ratio": 0.0, "phi3_ratio": 0.4,
-        "max_inverse_reynolds": 1.5, "max_bulk_inverse_reynolds": 0.0,
+        "eos.type": "constant_cs2", "eos.c": 3.0, "eos.cs2": 0.2, "eos.T_ref": 0.17, "time.relaxation_factor": 0.3,
+        "hydro.shear.model": "piecewise", "hydro.shear.eta_over_s": 0.1, "hydro.shear.T_kink": 0.16,
+        "hydro.shear.slope_low": -1.0, "hydro.shear.slope_high": 2.0, "hydro.shear.eta_definition": "enthalpy",
+        "hydro.shear.tau_pi_coefficient": 4.0,
+        "hydro.shear.coefficients.delta_pipi": 4 / 3, "hydro.shear.coefficients.tau_pipi": 10 / 7,
+        "hydro.shear.coefficients.lambda_piPi": 6 / 5, "hydro.shear.coefficients.phi6": 0.0,
+        "hydro.shear.coefficients.phi7": 9 / 70, "hydro.shear.coefficients.vorticity": True,
+        "hydro.bulk.model": "peaked", "hydro.bulk.zeta_over_s": 0.05, "hydro.bulk.power": 1.5,
+        "hydro.bulk.T_peak": 0.18, "hydro.bulk.width": 0.02, "hydro.bulk.skew": 0.3,
+        "hydro.bulk.tau_Pi_coefficient": 0.1, "hydro.bulk.tau_Pi_min": 0.2,
+        "hydro.bulk.coefficients.delta_PiPi": 2 / 3, "hydro.bulk.coefficients.lambda_Pipi": 0.0,
+        "hydro.bulk.coefficients.phi1": 0.0, "hydro.bulk.coefficients.phi3": 0.4,
+        "hydro.regulator.max_inverse_reynolds": 1.5, "hydro.regulator.max_bulk_inverse_reynolds": 0.0,
     }
     for name, value in expected.items():
-        assert getattr(s, name) == (pytest.approx(value) if isinstance(value, float) else value), name
+        got = s
+        for part in name.split("."):
+            got = getattr(got, part)
+        assert got == (pytest.approx(value) if isinstance(value, float) else value), name
     ideal = make_settings(config_from_dict(gubser()), _core)
-    assert (ideal.shear, ideal.bulk, ideal.max_inverse_reynolds) == (False, False, 0.0)
+    assert (ideal.hydro.shear.model, ideal.hydro.bulk.model) == ("off", "off")
+    assert ideal.hydro.regulator.max_inverse_reynolds == 0.0
     _core.Simulation(s)  # the engine accepts the mapped settings
 
 
 def test_make_settings_fails_loudly_without_a_field() -> None:
-    """An engine whose Settings lacks a viscous field is an error naming it, not an ideal run."""
+    """An engine whose Settings lacks a field of the table is an error naming it."""
+    from relsph import _core
     from relsph.run import RunError, make_settings
 
+    class OldSPH:
+        __slots__ = ("h", "h_eta", "skin")
+
+        def __init__(self) -> None:
+            self.h = self.h_eta = self.skin = 0.1
+
     class OldSettings:
-        __slots__ = ("dimension", "coordinates", "h", "h_eta", "skin", "integrator", "dt", "cfl", "dt_max",
-                     "tau0", "eos_type", "eos_c", "threads")
+        def __init__(self) -> None:
+            fresh = _core.Settings()
+            self.dimension, self.coordinates, self.threads, self.tau0 = 2, "milne", 0, 1.0
+            self.sph = OldSPH()
+            self.time, self.eos, self.hydro, self.freezeout = fresh.time, fresh.eos, fresh.hydro, fresh.freezeout
 
     class OldCore:
         Settings = OldSettings
 
-    with pytest.raises(RunError, match=r"^relsph: run: the compiled engine has no setting 'gradient_correction'"):
+    with pytest.raises(RunError, match=r"^relsph: run: the compiled engine has no setting 'sph.gradient_correction'"):
         make_settings(config_from_dict(gubser()), OldCore)
 
 

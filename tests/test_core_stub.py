@@ -100,7 +100,7 @@ def test_docs_engine_api_lists_every_member_sorted() -> None:
     assert set(functions) == {n for n in dir(_core) if inspect.isbuiltin(getattr(_core, n))}
     # a read-only property with its docstring, a read-write field, a method with its signature
     assert "| `regulated` | `int` | read-only | Regulator actions so far" in text
-    assert "| `shear` | `bool` | read-write |" in text
+    assert "| `skip_dead` | `bool` | read-write | stop evolving frozen-out particles" in text
     assert "#### `Simulation.advance(tau_target: float, max_steps: int=1099511627776) -> int`" in text
     assert f"| `HBARC` | `float = {_core.HBARC}` |" in text
 

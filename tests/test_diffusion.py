@@ -34,13 +34,13 @@ def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.
     s = _core.Settings()
     s.dimension = 1
     s.coordinates = "milne" if milne else "cartesian"
-    s.h = s.h_eta = 2 * dx
+    s.sph.h = s.sph.h_eta = 2 * dx
     s.tau0 = 1.0 if milne else 0.0
-    s.dt = dt
-    s.charges = ["B"]
-    s.diffusion = True
-    s.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
-    s.diffusion_tau_coefficient = C_tau
+    s.time.dt = dt
+    s.hydro.charges = ["B"]
+    s.hydro.diffusion.model = "constant"
+    s.hydro.diffusion.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
+    s.hydro.diffusion.tau_coefficient = C_tau
     sim = _core.Simulation(s, make_eos("conformal"))
     x = np.arange(extent[0], extent[1] + 1e-9, dx)
     n = x.size
@@ -194,6 +194,6 @@ def test_config_errors() -> None:
     with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kappa_over_T2: must be >= 0"):
         config_from_dict(diffusion_config(kappa_over_T2=-1.0))
     s = _core.Settings()
-    s.diffusion = True
+    s.hydro.diffusion.model = "constant"
     with pytest.raises(_core.EngineError, match=r"hydro\.diffusion needs conserved charges"):
         _core.Simulation(s)

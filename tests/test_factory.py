@@ -28,9 +28,9 @@ def settings(dimension: int, milne: bool, viscous: bool, charged: bool) -> _core
     s.coordinates = "milne" if milne else "cartesian"
     s.tau0 = 0.6 if milne else 0.0
     if viscous:
-        s.shear, s.eta_over_s = True, 0.1
+        s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.1
     if charged:
-        s.charges = ["B"]
+        s.hydro.charges = ["B"]
     return s
 
 

@@ -16,8 +16,8 @@ HBARC = 0.1973269804
 
 def _gubser(spacing: float, T_f: float, tau_end: float) -> tuple[dict[str, np.ndarray], float]:
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
-    s.freezeout, s.freezeout_value = "temperature", T_f
+    s.dimension, s.coordinates, s.sph.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
+    s.freezeout.criterion, s.freezeout.value = "temperature", T_f
     sim = _core.Simulation(s)
     g = np.arange(-round(5.0 / spacing), round(5.0 / spacing) + 1) * spacing
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
@@ -67,8 +67,8 @@ def test_gubser_surface_matches_analytic() -> None:
 def _blob_balance(spacing: float) -> float:
     e_f = 0.05
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h, s.tau0 = 2, "cartesian", 2 * spacing, 0.0
-    s.freezeout, s.freezeout_value = "energy_density", e_f
+    s.dimension, s.coordinates, s.sph.h, s.tau0 = 2, "cartesian", 2 * spacing, 0.0
+    s.freezeout.criterion, s.freezeout.value = "energy_density", e_f
     sim = _core.Simulation(s)
     g = np.arange(-round(4 / spacing), round(4 / spacing) + 1) * spacing
     P = np.stack([m.ravel() for m in np.meshgrid(g, g, indexing="ij")], axis=1)
@@ -108,10 +108,10 @@ def test_freezeout_off_by_default_and_rejects_bad_criterion() -> None:
     sim.initialise(eta, np.zeros_like(eta), np.full(41, 0.05), "temperature", np.full(41, 0.3))
     sim.advance(2.0)
     assert sim.freezeout_surface()["position"].shape == (0, 4)
-    s.freezeout = "entropy"
+    s.freezeout.criterion = "entropy"
     with pytest.raises(_core.EngineError, match="freezeout"):
         _core.Simulation(s)
-    s.freezeout, s.freezeout_value = "temperature", -0.1
+    s.freezeout.criterion, s.freezeout.value = "temperature", -0.1
     with pytest.raises(_core.EngineError, match="freezeout.temperature must be > 0"):
         _core.Simulation(s)
 
@@ -148,8 +148,8 @@ def test_isolated_particle_freezes_out_where_it_is() -> None:
     fluid; it freezes out at the first check with its own state: T above the threshold, and
     dsigma_mu = (J gamma nu/sigma*) u_mu, so u.dsigma = nu/sigma (its rest-frame volume)."""
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h, s.tau0, s.dt = 2, "cartesian", 0.2, 0.0, 0.01
-    s.freezeout, s.freezeout_value = "temperature", 0.15
+    s.dimension, s.coordinates, s.sph.h, s.tau0, s.time.dt = 2, "cartesian", 0.2, 0.0, 0.01
+    s.freezeout.criterion, s.freezeout.value = "temperature", 0.15
     sim = _core.Simulation(s)
     g = np.arange(-1.0, 1.0 + 1e-9, 0.1)
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))

@@ -58,9 +58,9 @@ def gradients(case: dict[str, Any], correction: bool, deconvolution: bool, wavel
     eta_axis = case["coordinates"] == "milne" and axis == D - 1 and D != 2
     s = _core.Settings()
     s.dimension, s.coordinates, s.tau0 = D, case["coordinates"], tau0
-    s.h, s.h_eta = h, h
-    s.shear, s.eta_over_s = True, 0.2
-    s.gradient_correction, s.gradient_deconvolution = correction, deconvolution
+    s.sph.h, s.sph.h_eta = h, h
+    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
+    s.sph.gradient_correction, s.sph.gradient_deconvolution = correction, deconvolution
     # a lattice two wavelengths long along the axis, 4 h + 2 spacings of margin across it
     margin = 4.0 * h + 2.0 * spacing
     axes = []
@@ -130,7 +130,7 @@ def test_relaxation_gradient_only_with_the_correction() -> None:
     data = gradients(CASES["cartesian_2d"], False, False)
     assert data["relaxation"] is None
     s = _core.Settings()
-    s.dimension, s.coordinates, s.shear, s.eta_over_s = 2, "cartesian", True, 0.2
+    s.dimension, s.coordinates, s.hydro.shear.model, s.hydro.shear.eta_over_s = 2, "cartesian", "constant", 0.2
     sim = _core.Simulation(s)
     pos = np.stack(np.meshgrid(np.arange(5) * 0.05, np.arange(5) * 0.05, indexing="ij"), -1).reshape(-1, 2)
     sim.initialise(pos, np.zeros_like(pos), np.full(len(pos), 0.0025), "temperature", np.full(len(pos), 0.3))

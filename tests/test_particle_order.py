@@ -86,7 +86,7 @@ def test_sorted_errors_name_the_input_particle() -> None:
     from relsph import _core
 
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h, s.tau0, s.sort_particles = 2, "cartesian", 0.2, 0.0, True
+    s.dimension, s.coordinates, s.sph.h, s.tau0, s.sph.sort_particles = 2, "cartesian", 0.2, 0.0, True
     g = np.arange(-5, 6) * 0.1
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
     e = np.ones(X.size)

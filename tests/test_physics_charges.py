@@ -206,10 +206,10 @@ def lattice_bjorken(core: Any, eos: Any, T0: float, muB0: float, tau0: float = 0
     s = core.Settings()
     s.dimension = 1
     s.coordinates = "milne"
-    s.h_eta = 0.1
+    s.sph.h_eta = 0.1
     s.tau0 = tau0
-    s.dt = 0.02
-    s.charges = ["B"]
+    s.time.dt = 0.02
+    s.hydro.charges = ["B"]
     sim = core.Simulation(s, eos)
     eta = np.arange(-2.0, 2.0 + 1e-9, 0.05)
     n = eta.size
@@ -281,7 +281,7 @@ def test_engine_rejects_charges_it_does_not_evolve() -> None:
     s = _core.Settings()
     s.dimension = 1
     s.coordinates = "milne"
-    s.charges = ["B"]
+    s.hydro.charges = ["B"]
     sim = _core.Simulation(s, make_eos("conformal"))
     n = 5
     mu = np.zeros((n, 3))
@@ -291,7 +291,7 @@ def test_engine_rejects_charges_it_does_not_evolve() -> None:
                        np.full(n, 0.3), charge_field="chemical_potential", charges=mu)
     with pytest.raises(_core.EngineError, match=r"hydro\.charges needs an EoS with charges"):
         _core.Simulation(s)
-    s.charges = ["B", "X"]
+    s.hydro.charges = ["B", "X"]
     with pytest.raises(_core.EngineError, match=r"hydro\.charges\[1\] must be B, S or Q"):
         _core.Simulation(s, make_eos("conformal"))
 
@@ -305,7 +305,7 @@ def test_engine_reports_a_failed_inversion() -> None:
     s = _core.Settings()
     s.dimension = 1
     s.coordinates = "milne"
-    s.charges = ["B"]
+    s.hydro.charges = ["B"]
     sim = _core.Simulation(s, make_eos("conformal_diagonal"))
     n = 5
     dens = np.zeros((n, 3))

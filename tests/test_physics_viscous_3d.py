@@ -12,8 +12,8 @@ from relsph import _core
 def _shear_settings(dimension: int, coordinates: str) -> "_core.Settings":
     s = _core.Settings()
     s.dimension, s.coordinates = dimension, coordinates
-    s.shear, s.eta_over_s, s.tau_pi_coefficient = True, 0.2, 5.0
-    s.integrator = "rk4"
+    s.hydro.shear.model, s.hydro.shear.eta_over_s, s.hydro.shear.tau_pi_coefficient = "constant", 0.2, 5.0
+    s.time.integrator = "rk4"
     return s
 
 
@@ -27,7 +27,7 @@ def test_milne_3d_bjorken_centre_matches_1d() -> None:
 
     def settings(dimension: int) -> "_core.Settings":
         s = _shear_settings(dimension, "milne")
-        s.h, s.h_eta, s.tau0, s.dt, s.integrator = 2 * dx, 2 * deta, tau0, 0.01, "rk2"
+        s.sph.h, s.sph.h_eta, s.tau0, s.time.dt, s.time.integrator = 2 * dx, 2 * deta, tau0, 0.01, "rk2"
         return s
 
     sim1 = _core.Simulation(settings(1))
@@ -58,11 +58,11 @@ def blob_run(gradients: str) -> tuple[list[dict], dict]:
     """A viscous (shear + bulk) Gaussian blob moving at v = (0.2, -0.1, 0.05) in (3+1)D Cartesian
     coordinates, to t = 0.6 fm/c; `gradients` picks plain / corrected / corrected + deconvolved."""
     s = _shear_settings(3, "cartesian")
-    s.gradient_correction = gradients != "plain"
-    s.gradient_deconvolution = gradients == "deconvolved"
-    s.bulk, s.bulk_model, s.zeta_over_s = True, "constant", 0.05
-    s.eos_type, s.eos_cs2 = "constant_cs2", 0.25
-    s.h, s.tau0, s.dt, s.integrator = 0.5, 0.0, 0.02, "rk2"
+    s.sph.gradient_correction = gradients != "plain"
+    s.sph.gradient_deconvolution = gradients == "deconvolved"
+    s.hydro.bulk.model, s.hydro.bulk.zeta_over_s = "constant", 0.05
+    s.eos.type, s.eos.cs2 = "constant_cs2", 0.25
+    s.sph.h, s.tau0, s.time.dt, s.time.integrator = 0.5, 0.0, 0.02, "rk2"
     sim = _core.Simulation(s)
     dx = 0.25
     g = np.arange(-2.5, 2.5 + 1e-9, dx)

@@ -61,18 +61,18 @@ def box(milne: bool, T: float, dt: float, jets: list[dict[str, Any]] | None = No
         viscous: bool = False, extent: float = 3.0, spacing: float = 0.1, freezeout: float | None = None) -> Any:
     s = _core.Settings()
     if freezeout is not None:
-        s.freezeout, s.freezeout_value = "temperature", freezeout
+        s.freezeout.criterion, s.freezeout.value = "temperature", freezeout
     s.dimension = 2
     s.coordinates = "milne" if milne else "cartesian"
-    s.h = 2 * spacing
+    s.sph.h = 2 * spacing
     s.tau0 = 0.6 if milne else 0.0
-    s.dt = dt
-    s.integrator = integrator
+    s.time.dt = dt
+    s.time.integrator = integrator
     if viscous:
-        s.shear = True
-        s.eta_over_s = 0.2
+        s.hydro.shear.model = "constant"
+        s.hydro.shear.eta_over_s = 0.2
     if charges:
-        s.charges = charges
+        s.hydro.charges = charges
     from relsph.eos import make_eos
 
     sim = _core.Simulation(s, make_eos("conformal")) if charges else _core.Simulation(s)
@@ -493,10 +493,10 @@ def test_3d_bookkeeping(milne: bool) -> None:
         s = _core.Settings()
         s.dimension = 3
         s.coordinates = "milne" if milne else "cartesian"
-        s.h = 0.3
-        s.h_eta = 0.3
+        s.sph.h = 0.3
+        s.sph.h_eta = 0.3
         s.tau0 = 0.6 if milne else 0.0
-        s.dt = 0.01
+        s.time.dt = 0.01
         sim = _core.Simulation(s)
         if with_jet:
             sim.set_sources([jet(tau_form=s.tau0, origin=[-0.3, 0.0, 0.0], h_jet=0.4)], [])

@@ -485,7 +485,7 @@ def lattice_bjorken(eos: Any, T0: float, mu_over_T: float, tau_end: float = 1.6)
     from relsph import _core
 
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h_eta, s.tau0, s.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
+    s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
     sim = _core.Simulation(s, eos)
     eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
     n = eta.size

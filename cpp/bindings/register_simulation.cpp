@@ -124,66 +124,101 @@ void register_simulation(py::module_& m) {
       "Deposits of a source file (docs/sources.md): a list of dicts for Simulation.set_sources.");
   m.def("sample_transverse_angles", &relsph::sample_transverse_angles, py::arg("seed"), py::arg("count"),
         "Uniform angles in [0, 2 pi) from std::mt19937_64(seed), platform independent.");
-  using relsph::Settings;
-  py::class_<Settings>(m, "Settings", "Engine settings (fm, fm/c, GeV); the configuration keys they come from are in docs/config.md.")
+  // Settings: nested like the YAML sections. The meaning, unit and configuration key of every
+  // field are in python/relsph/schema.py (docs/engine_api.md's settings table is generated from it).
+  using namespace relsph;
+  py::class_<SPHSettings>(m, "SPHSettings", "Engine settings of the sph section.")
+      .def(py::init<>())
+      .def_readwrite("h", &SPHSettings::h)
+      .def_readwrite("h_eta", &SPHSettings::h_eta)
+      .def_readwrite("skin", &SPHSettings::skin)
+      .def_readwrite("gradient_correction", &SPHSettings::gradient_correction)
+      .def_readwrite("gradient_deconvolution", &SPHSettings::gradient_deconvolution)
+      .def_readwrite("sort_particles", &SPHSettings::sort_particles);
+  py::class_<TimeSettings>(m, "TimeSettings", "Engine settings of the time section.")
+      .def(py::init<>())
+      .def_readwrite("dt", &TimeSettings::dt)
+      .def_readwrite("cfl", &TimeSettings::cfl)
+      .def_readwrite("dt_max", &TimeSettings::dt_max)
+      .def_readwrite("integrator", &TimeSettings::integrator)
+      .def_readwrite("relaxation_factor", &TimeSettings::relaxation_factor)
+      .def_readwrite("deformation_factor", &TimeSettings::deformation_factor);
+  py::class_<EoSSettings>(m, "EoSSettings", "Engine settings of the eos section (closed-form uncharged families).")
+      .def(py::init<>())
+      .def_readwrite("type", &EoSSettings::type)
+      .def_readwrite("c", &EoSSettings::c)
+      .def_readwrite("cs2", &EoSSettings::cs2)
+      .def_readwrite("T_ref", &EoSSettings::T_ref);
+  py::class_<ShearCoefficientSettings>(m, "ShearCoefficientSettings", "Engine settings of hydro.shear.coefficients.")
+      .def(py::init<>())
+      .def_readwrite("delta_pipi", &ShearCoefficientSettings::delta_pipi)
+      .def_readwrite("tau_pipi", &ShearCoefficientSettings::tau_pipi)
+      .def_readwrite("lambda_piPi", &ShearCoefficientSettings::lambda_piPi)
+      .def_readwrite("phi6", &ShearCoefficientSettings::phi6)
+      .def_readwrite("phi7", &ShearCoefficientSettings::phi7)
+      .def_readwrite("vorticity", &ShearCoefficientSettings::vorticity);
+  py::class_<ShearSettings>(m, "ShearSettings", "Engine settings of hydro.shear.")
+      .def(py::init<>())
+      .def_readwrite("model", &ShearSettings::model)
+      .def_readwrite("eta_over_s", &ShearSettings::eta_over_s)
+      .def_readwrite("T_kink", &ShearSettings::T_kink)
+      .def_readwrite("slope_low", &ShearSettings::slope_low)
+      .def_readwrite("slope_high", &ShearSettings::slope_high)
+      .def_readwrite("eta_definition", &ShearSettings::eta_definition)
+      .def_readwrite("tau_pi_coefficient", &ShearSettings::tau_pi_coefficient)
+      .def_readwrite("coefficients", &ShearSettings::coefficients);
+  py::class_<BulkCoefficientSettings>(m, "BulkCoefficientSettings", "Engine settings of hydro.bulk.coefficients.")
+      .def(py::init<>())
+      .def_readwrite("delta_PiPi", &BulkCoefficientSettings::delta_PiPi)
+      .def_readwrite("lambda_Pipi", &BulkCoefficientSettings::lambda_Pipi)
+      .def_readwrite("phi1", &BulkCoefficientSettings::phi1)
+      .def_readwrite("phi3", &BulkCoefficientSettings::phi3);
+  py::class_<BulkSettings>(m, "BulkSettings", "Engine settings of hydro.bulk.")
+      .def(py::init<>())
+      .def_readwrite("model", &BulkSettings::model)
+      .def_readwrite("zeta_over_s", &BulkSettings::zeta_over_s)
+      .def_readwrite("power", &BulkSettings::power)
+      .def_readwrite("T_peak", &BulkSettings::T_peak)
+      .def_readwrite("width", &BulkSettings::width)
+      .def_readwrite("skew", &BulkSettings::skew)
+      .def_readwrite("tau_Pi_coefficient", &BulkSettings::tau_Pi_coefficient)
+      .def_readwrite("tau_Pi_min", &BulkSettings::tau_Pi_min)
+      .def_readwrite("coefficients", &BulkSettings::coefficients);
+  py::class_<DiffusionSettings>(m, "DiffusionSettings", "Engine settings of hydro.diffusion.")
+      .def(py::init<>())
+      .def_readwrite("model", &DiffusionSettings::model)
+      .def_readwrite("kappa_over_T2", &DiffusionSettings::kappa_over_T2)
+      .def_readwrite("tau_coefficient", &DiffusionSettings::tau_coefficient);
+  py::class_<RegulatorSettings>(m, "RegulatorSettings", "Engine settings of hydro.regulator.")
+      .def(py::init<>())
+      .def_readwrite("max_inverse_reynolds", &RegulatorSettings::max_inverse_reynolds)
+      .def_readwrite("max_bulk_inverse_reynolds", &RegulatorSettings::max_bulk_inverse_reynolds);
+  py::class_<HydroSettings>(m, "HydroSettings", "Engine settings of the hydro section.")
+      .def(py::init<>())
+      .def_readwrite("charges", &HydroSettings::charges)
+      .def_readwrite("diffusion", &HydroSettings::diffusion)
+      .def_readwrite("shear", &HydroSettings::shear)
+      .def_readwrite("bulk", &HydroSettings::bulk)
+      .def_readwrite("regulator", &HydroSettings::regulator);
+  py::class_<FreezeoutSettings>(m, "FreezeoutSettings", "Engine settings of the freezeout section.")
+      .def(py::init<>())
+      .def_readwrite("criterion", &FreezeoutSettings::criterion)
+      .def_readwrite("value", &FreezeoutSettings::value)
+      .def_readwrite("skip_dead", &FreezeoutSettings::skip_dead)
+      .def_readwrite("stop_when_frozen", &FreezeoutSettings::stop_when_frozen);
+  py::class_<Settings>(m, "Settings",
+                       "Engine settings, nested like the configuration's sections (fm, fm/c, GeV); the table of fields, "
+                       "units and configuration keys is python/relsph/schema.py.")
       .def(py::init<>())
       .def_readwrite("dimension", &Settings::dimension)
       .def_readwrite("coordinates", &Settings::coordinates)
-      .def_readwrite("h", &Settings::h)
-      .def_readwrite("h_eta", &Settings::h_eta)
-      .def_readwrite("skin", &Settings::skin)
-      .def_readwrite("gradient_correction", &Settings::gradient_correction)
-      .def_readwrite("gradient_deconvolution", &Settings::gradient_deconvolution)
-      .def_readwrite("sort_particles", &Settings::sort_particles)
-      .def_readwrite("integrator", &Settings::integrator)
-      .def_readwrite("dt", &Settings::dt)
-      .def_readwrite("cfl", &Settings::cfl)
-      .def_readwrite("dt_max", &Settings::dt_max)
-      .def_readwrite("tau0", &Settings::tau0)
-      .def_readwrite("eos_type", &Settings::eos_type)
-      .def_readwrite("eos_c", &Settings::eos_c)
       .def_readwrite("threads", &Settings::threads)
-      .def_readwrite("eos_cs2", &Settings::eos_cs2)
-      .def_readwrite("eos_T_ref", &Settings::eos_T_ref)
-      .def_readwrite("shear", &Settings::shear)
-      .def_readwrite("shear_model", &Settings::shear_model)
-      .def_readwrite("eta_over_s", &Settings::eta_over_s)
-      .def_readwrite("T_kink", &Settings::T_kink)
-      .def_readwrite("slope_low", &Settings::slope_low)
-      .def_readwrite("slope_high", &Settings::slope_high)
-      .def_readwrite("eta_from_enthalpy", &Settings::eta_from_enthalpy)
-      .def_readwrite("tau_pi_coefficient", &Settings::tau_pi_coefficient)
-      .def_readwrite("delta_pipi_ratio", &Settings::delta_pipi_ratio)
-      .def_readwrite("tau_pipi_ratio", &Settings::tau_pipi_ratio)
-      .def_readwrite("lambda_piPi_ratio", &Settings::lambda_piPi_ratio)
-      .def_readwrite("phi6_ratio", &Settings::phi6_ratio)
-      .def_readwrite("phi7_ratio", &Settings::phi7_ratio)
-      .def_readwrite("vorticity", &Settings::vorticity)
-      .def_readwrite("bulk", &Settings::bulk)
-      .def_readwrite("bulk_model", &Settings::bulk_model)
-      .def_readwrite("zeta_over_s", &Settings::zeta_over_s)
-      .def_readwrite("bulk_power", &Settings::bulk_power)
-      .def_readwrite("T_peak", &Settings::T_peak)
-      .def_readwrite("width", &Settings::width)
-      .def_readwrite("skew", &Settings::skew)
-      .def_readwrite("tau_Pi_coefficient", &Settings::tau_Pi_coefficient)
-      .def_readwrite("tau_Pi_min", &Settings::tau_Pi_min)
-      .def_readwrite("delta_PiPi_ratio", &Settings::delta_PiPi_ratio)
-      .def_readwrite("lambda_Pipi_ratio", &Settings::lambda_Pipi_ratio)
-      .def_readwrite("phi1_ratio", &Settings::phi1_ratio)
-      .def_readwrite("phi3_ratio", &Settings::phi3_ratio)
-      .def_readwrite("relaxation_factor", &Settings::relaxation_factor)
-      .def_readwrite("deformation_factor", &Settings::deformation_factor)
-      .def_readwrite("max_inverse_reynolds", &Settings::max_inverse_reynolds)
-      .def_readwrite("max_bulk_inverse_reynolds", &Settings::max_bulk_inverse_reynolds)
-      .def_readwrite("freezeout", &Settings::freezeout)
-      .def_readwrite("freezeout_value", &Settings::freezeout_value)
-      .def_readwrite("skip_dead", &Settings::skip_dead)
-      .def_readwrite("stop_when_frozen", &Settings::stop_when_frozen)
-      .def_readwrite("charges", &Settings::charges, "Conserved charges evolved: a list of 'B', 'S', 'Q'.")
-      .def_readwrite("diffusion", &Settings::diffusion)
-      .def_readwrite("kappa_over_T2", &Settings::kappa_over_T2, "9 values, row-major (B, S, Q)")
-      .def_readwrite("diffusion_tau_coefficient", &Settings::diffusion_tau_coefficient);
+      .def_readwrite("tau0", &Settings::tau0)
+      .def_readwrite("sph", &Settings::sph)
+      .def_readwrite("time", &Settings::time)
+      .def_readwrite("eos", &Settings::eos)
+      .def_readwrite("hydro", &Settings::hydro)
+      .def_readwrite("freezeout", &Settings::freezeout);
 
   m.def(
       "eta_over_s",
@@ -210,7 +245,7 @@ void register_simulation(py::module_& m) {
            }),
            py::arg("settings"), py::arg("eos") = py::none(),
            "eos: a charged EoS object (ChargedConformalEoS, ConformalDiagonalEoS, TanhConformalEoS, LatticeEoS, "
-           "EoSLadder); None: the closed-form uncharged EoS named by settings.eos_type.")
+           "EoSLadder); None: the closed-form uncharged EoS named by settings.eos.type.")
       .def(
           "initialise",
           [](PySimulation& self, const Array& position, const Array& u, const Array& cell_volume,

@@ -83,59 +83,61 @@ void check_nonnegative(const char* key, double value) {
 
 TransportSettings make_transport(const Settings& s) {
   TransportSettings t;
-  if (s.shear) {
-    check_nonnegative("hydro.shear.eta_over_s", s.eta_over_s);
-    check_positive("hydro.shear.tau_pi_coefficient", s.tau_pi_coefficient);
-    if (s.shear_model == "constant") t.shear.kind = ShearViscosityModel::Kind::Constant;
-    else if (s.shear_model == "piecewise") t.shear.kind = ShearViscosityModel::Kind::Piecewise;
-    else throw Error("hydro.shear.model must be off, constant or piecewise, got '" + s.shear_model + "'");
-    t.shear.value = s.eta_over_s;
-    t.shear.T_kink = units::gev_to_inverse_fm(s.T_kink);
-    t.shear.slope_low = s.slope_low * units::hbarc;  // 1/GeV -> fm
-    t.shear.slope_high = s.slope_high * units::hbarc;
+  if (s.hydro.shear.on()) {
+    check_nonnegative("hydro.shear.eta_over_s", s.hydro.shear.eta_over_s);
+    check_positive("hydro.shear.tau_pi_coefficient", s.hydro.shear.tau_pi_coefficient);
+    if (s.hydro.shear.model == "constant") t.shear.kind = ShearViscosityModel::Kind::Constant;
+    else if (s.hydro.shear.model == "piecewise") t.shear.kind = ShearViscosityModel::Kind::Piecewise;
+    else throw Error("hydro.shear.model must be off, constant or piecewise, got '" + s.hydro.shear.model + "'");
+    t.shear.value = s.hydro.shear.eta_over_s;
+    t.shear.T_kink = units::gev_to_inverse_fm(s.hydro.shear.T_kink);
+    t.shear.slope_low = s.hydro.shear.slope_low * units::hbarc;  // 1/GeV -> fm
+    t.shear.slope_high = s.hydro.shear.slope_high * units::hbarc;
   }
-  t.eta_from_enthalpy = s.eta_from_enthalpy;
-  t.tau_pi_coefficient = s.tau_pi_coefficient;
-  t.delta_pipi_ratio = s.delta_pipi_ratio;
-  t.tau_pipi_ratio = s.tau_pipi_ratio;
-  t.lambda_piPi_ratio = s.lambda_piPi_ratio;
-  t.phi6_ratio = s.phi6_ratio;
-  t.phi7_ratio = s.phi7_ratio;
-  t.vorticity = s.vorticity;
-  if (s.bulk) {
-    check_nonnegative("hydro.bulk.zeta_over_s", s.zeta_over_s);
-    if (s.bulk_model == "constant") t.bulk.kind = BulkViscosityModel::Kind::Constant;
-    else if (s.bulk_model == "cs2_dependent") t.bulk.kind = BulkViscosityModel::Kind::SoundSpeed;
-    else if (s.bulk_model == "peaked") t.bulk.kind = BulkViscosityModel::Kind::Peaked;
-    else throw Error("hydro.bulk.model must be off, constant, cs2_dependent or peaked, got '" + s.bulk_model + "'");
-    t.bulk.value = s.zeta_over_s;
-    t.bulk.power = s.bulk_power;
-    t.bulk.T_peak = units::gev_to_inverse_fm(s.T_peak);
-    check_positive("hydro.bulk.width", s.width);
-    t.bulk.width = units::gev_to_inverse_fm(s.width);
-    if (!(std::abs(s.skew) < 1.0)) throw Error("hydro.bulk.skew must lie in (-1, 1), got " + format_number(s.skew));
-    t.bulk.skew = s.skew;
-    check_positive("hydro.bulk.tau_Pi_coefficient", s.tau_Pi_coefficient);
+  if (s.hydro.shear.eta_definition != "entropy" && s.hydro.shear.eta_definition != "enthalpy")
+    throw Error("hydro.shear.eta_definition must be entropy or enthalpy, got '" + s.hydro.shear.eta_definition + "'");
+  t.eta_from_enthalpy = s.hydro.shear.eta_definition == "enthalpy";
+  t.tau_pi_coefficient = s.hydro.shear.tau_pi_coefficient;
+  t.delta_pipi_ratio = s.hydro.shear.coefficients.delta_pipi;
+  t.tau_pipi_ratio = s.hydro.shear.coefficients.tau_pipi;
+  t.lambda_piPi_ratio = s.hydro.shear.coefficients.lambda_piPi;
+  t.phi6_ratio = s.hydro.shear.coefficients.phi6;
+  t.phi7_ratio = s.hydro.shear.coefficients.phi7;
+  t.vorticity = s.hydro.shear.coefficients.vorticity;
+  if (s.hydro.bulk.on()) {
+    check_nonnegative("hydro.bulk.zeta_over_s", s.hydro.bulk.zeta_over_s);
+    if (s.hydro.bulk.model == "constant") t.bulk.kind = BulkViscosityModel::Kind::Constant;
+    else if (s.hydro.bulk.model == "cs2_dependent") t.bulk.kind = BulkViscosityModel::Kind::SoundSpeed;
+    else if (s.hydro.bulk.model == "peaked") t.bulk.kind = BulkViscosityModel::Kind::Peaked;
+    else throw Error("hydro.bulk.model must be off, constant, cs2_dependent or peaked, got '" + s.hydro.bulk.model + "'");
+    t.bulk.value = s.hydro.bulk.zeta_over_s;
+    t.bulk.power = s.hydro.bulk.power;
+    t.bulk.T_peak = units::gev_to_inverse_fm(s.hydro.bulk.T_peak);
+    check_positive("hydro.bulk.width", s.hydro.bulk.width);
+    t.bulk.width = units::gev_to_inverse_fm(s.hydro.bulk.width);
+    if (!(std::abs(s.hydro.bulk.skew) < 1.0)) throw Error("hydro.bulk.skew must lie in (-1, 1), got " + format_number(s.hydro.bulk.skew));
+    t.bulk.skew = s.hydro.bulk.skew;
+    check_positive("hydro.bulk.tau_Pi_coefficient", s.hydro.bulk.tau_Pi_coefficient);
   }
-  t.tau_Pi_coefficient = s.tau_Pi_coefficient;
-  check_nonnegative("hydro.bulk.tau_Pi_min", s.tau_Pi_min);
-  t.tau_Pi_min = s.tau_Pi_min;
-  t.delta_PiPi_ratio = s.delta_PiPi_ratio;
-  t.lambda_Pipi_ratio = s.lambda_Pipi_ratio;
-  t.phi1_ratio = s.phi1_ratio;
-  t.phi3_ratio = s.phi3_ratio;
+  t.tau_Pi_coefficient = s.hydro.bulk.tau_Pi_coefficient;
+  check_nonnegative("hydro.bulk.tau_Pi_min", s.hydro.bulk.tau_Pi_min);
+  t.tau_Pi_min = s.hydro.bulk.tau_Pi_min;
+  t.delta_PiPi_ratio = s.hydro.bulk.coefficients.delta_PiPi;
+  t.lambda_Pipi_ratio = s.hydro.bulk.coefficients.lambda_Pipi;
+  t.phi1_ratio = s.hydro.bulk.coefficients.phi1;
+  t.phi3_ratio = s.hydro.bulk.coefficients.phi3;
   return t;
 }
 
 namespace {
 
 void check_charges(const Settings& s) {
-  for (std::size_t i = 0; i < s.charges.size(); ++i) {
-    const std::string& c = s.charges[i];
+  for (std::size_t i = 0; i < s.hydro.charges.size(); ++i) {
+    const std::string& c = s.hydro.charges[i];
     if (c != "B" && c != "S" && c != "Q")
       throw Error("hydro.charges[" + std::to_string(i) + "] must be B, S or Q, got '" + c + "'");
     for (std::size_t j = 0; j < i; ++j)
-      if (s.charges[j] == c) throw Error("hydro.charges lists " + c + " twice");
+      if (s.hydro.charges[j] == c) throw Error("hydro.charges lists " + c + " twice");
   }
 }
 
@@ -145,14 +147,14 @@ std::unique_ptr<SimulationBase> build(const Settings& s, const EquationOfState& 
                                       const std::optional<ChargedEquationOfState>& ceos) {
   check_charges(s);
   if (s.charged() && !ceos)
-    throw Error("hydro.charges needs an EoS with charges; eos.type " + s.eos_type + " has none");
-  if (s.diffusion) {
+    throw Error("hydro.charges needs an EoS with charges; eos.type " + s.eos.type + " has none");
+  if (s.hydro.diffusion.on()) {
     if (!s.charged()) throw Error("hydro.diffusion needs conserved charges (hydro.charges)");
-    if (s.kappa_over_T2.size() != 9)
-      throw Error("hydro.diffusion.kappa_over_T2 must have 9 values (3 x 3), got " + std::to_string(s.kappa_over_T2.size()));
-    for (double k : s.kappa_over_T2)
+    if (s.hydro.diffusion.kappa_over_T2.size() != 9)
+      throw Error("hydro.diffusion.kappa_over_T2 must have 9 values (3 x 3), got " + std::to_string(s.hydro.diffusion.kappa_over_T2.size()));
+    for (double k : s.hydro.diffusion.kappa_over_T2)
       if (!std::isfinite(k)) throw Error("hydro.diffusion.kappa_over_T2 must be finite");
-    check_positive("hydro.diffusion.tau_coefficient", s.diffusion_tau_coefficient);
+    check_positive("hydro.diffusion.tau_coefficient", s.hydro.diffusion.tau_coefficient);
   }
   if (s.dimension < 1 || s.dimension > 3) throw Error("dimension must be 1, 2 or 3, got " + std::to_string(s.dimension));
   const TransportSettings transport = make_transport(s);
@@ -172,36 +174,36 @@ std::unique_ptr<SimulationBase> make_simulation(const Settings& s, const Charged
 std::unique_ptr<SimulationBase> make_simulation(const Settings& s) {
   check_common(s);
   EquationOfState eos;
-  if (s.eos_type == "conformal") {
-    check_positive("eos.c", s.eos_c);
-    eos = ConformalEoS{s.eos_c};
-  } else if (s.eos_type == "constant_cs2") {
-    check_positive("eos.c", s.eos_c);
-    check_positive("eos.T_ref", s.eos_T_ref);
-    if (!(s.eos_cs2 > 0.0 && s.eos_cs2 <= 1.0 / 3.0 + 1e-15))
-      throw Error("eos.cs2 must lie in (0, 1/3], got " + format_number(s.eos_cs2));
-    eos = ConstantSoundSpeedEoS{s.eos_cs2, s.eos_c, units::gev_to_inverse_fm(s.eos_T_ref)};
+  if (s.eos.type == "conformal") {
+    check_positive("eos.c", s.eos.c);
+    eos = ConformalEoS{s.eos.c};
+  } else if (s.eos.type == "constant_cs2") {
+    check_positive("eos.c", s.eos.c);
+    check_positive("eos.T_ref", s.eos.T_ref);
+    if (!(s.eos.cs2 > 0.0 && s.eos.cs2 <= 1.0 / 3.0 + 1e-15))
+      throw Error("eos.cs2 must lie in (0, 1/3], got " + format_number(s.eos.cs2));
+    eos = ConstantSoundSpeedEoS{s.eos.cs2, s.eos.c, units::gev_to_inverse_fm(s.eos.T_ref)};
   } else {
-    throw Error("eos.type must be 'conformal' or 'constant_cs2', got '" + s.eos_type + "'");
+    throw Error("eos.type must be 'conformal' or 'constant_cs2', got '" + s.eos.type + "'");
   }
   return build(s, eos, std::nullopt);
 }
 
 namespace {
 void check_common(const Settings& s) {
-  check_positive("sph.h", s.h);
-  check_positive("sph.h_eta", s.h_eta);
-  check_positive("time.cfl", s.cfl);
-  check_positive("time.dt_max", s.dt_max);
-  check_positive("time.relaxation_factor", s.relaxation_factor);
-  if (!(s.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.skin));
-  if (!(s.dt >= 0.0) || !std::isfinite(s.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.dt));
+  check_positive("sph.h", s.sph.h);
+  check_positive("sph.h_eta", s.sph.h_eta);
+  check_positive("time.cfl", s.time.cfl);
+  check_positive("time.dt_max", s.time.dt_max);
+  check_positive("time.relaxation_factor", s.time.relaxation_factor);
+  if (!(s.sph.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.sph.skin));
+  if (!(s.time.dt >= 0.0) || !std::isfinite(s.time.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.time.dt));
   if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);
   else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");
-  check_nonnegative("hydro.regulator.max_inverse_reynolds", s.max_inverse_reynolds);
-  FreezeoutCriterion::parse(s.freezeout, s.freezeout_value);
-  check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.max_bulk_inverse_reynolds);
-  parse_rk_method(s.integrator);
+  check_nonnegative("hydro.regulator.max_inverse_reynolds", s.hydro.regulator.max_inverse_reynolds);
+  FreezeoutCriterion::parse(s.freezeout.criterion, s.freezeout.value);
+  check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.hydro.regulator.max_bulk_inverse_reynolds);
+  parse_rk_method(s.time.integrator);
   if (s.threads < 0) throw Error("threads must be >= 0, got " + std::to_string(s.threads));
   if (s.threads > 0) omp_set_num_threads(s.threads);
   if (s.coordinates != "milne" && s.coordinates != "cartesian")

@@ -55,23 +55,25 @@ class Simulation final : public SimulationBase {
   Simulation(const Settings& settings, EquationOfState eos, std::optional<ChargedEquationOfState> charged_eos,
              TransportSettings transport)
       : settings_(settings),
+        shear_on_(settings.hydro.shear.on()),
+        bulk_on_(settings.hydro.bulk.on()),
         eos_(eos),
         ceos_(std::move(charged_eos)),
         transport_(transport),
-        kernel_(settings.h, Geo::has_eta ? settings.h_eta : settings.h),
-        integrator_(parse_rk_method(settings.integrator)),
-        criterion_(FreezeoutCriterion::parse(settings.freezeout, settings.freezeout_value)),
+        kernel_(settings.sph.h, Geo::has_eta ? settings.sph.h_eta : settings.sph.h),
+        integrator_(parse_rk_method(settings.time.integrator)),
+        criterion_(FreezeoutCriterion::parse(settings.freezeout.criterion, settings.freezeout.value)),
         tau_(settings.tau0) {
-    for (int k = 0; k < D; ++k) scale_[k] = (k == kEta) ? settings.h_eta : settings.h;
+    for (int k = 0; k < D; ++k) scale_[k] = (k == kEta) ? settings.sph.h_eta : settings.sph.h;
     for (int k = 0; k < D; ++k) axes_[k] = tetrad_axis<D, Coords>(k);
-    for (const std::string& c : settings.charges)
+    for (const std::string& c : settings.hydro.charges)
       for (int X = 0; X < 3; ++X)
         if (c == kChargeNames[X]) charge_on_[X] = true;
-    diffusion_ = Charged && settings.diffusion;
-    skip_dead_ = settings.skip_dead && criterion_.enabled();
+    diffusion_ = Charged && settings.hydro.diffusion.on();
+    skip_dead_ = settings.freezeout.skip_dead && criterion_.enabled();
     for (int X = 0; X < 3; ++X)
-      for (int Y = 0; Y < 3; ++Y) diffusion_settings_.kappa_over_T2[X][Y] = settings.kappa_over_T2[3 * X + Y];
-    diffusion_settings_.tau_coefficient = settings.diffusion_tau_coefficient;
+      for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
+    diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
   }
 
   void initialise(Index n, const double* position, const double* u, const double* cell_volume,
@@ -104,8 +106,8 @@ class Simulation final : public SimulationBase {
         }
     particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_);
     if constexpr (Viscous) {  // relaxation times only of the stresses evolved (cfl_step, snapshots)
-      if (!settings_.shear) std::vector<double>().swap(particles_.tau_pi);
-      if (!settings_.bulk) std::vector<double>().swap(particles_.tau_Pi);
+      if (!shear_on_) std::vector<double>().swap(particles_.tau_pi);
+      if (!bulk_on_) std::vector<double>().swap(particles_.tau_Pi);
     }
     const StateLayout& L = particles_.layout;
     double* y = particles_.state.data();
@@ -129,7 +131,7 @@ class Simulation final : public SimulationBase {
       particles_.weight[a] = Geo::jacobian(tau_) * std::sqrt(1.0 + u2) * cell_volume[a];
     }
     particle_id_.clear();
-    if (settings_.sort_particles) sort_along_curve(y);
+    if (settings_.sph.sort_particles) sort_along_curve(y);
     rebuild_neighbours(y);
     density_pass(y, tau_, integrator_.scratch(particles_.state.size()));
     double* S = L.specific_entropy(y);
@@ -168,7 +170,7 @@ class Simulation final : public SimulationBase {
         for (Index a = 0; a < n; ++a)
           for (int X = 0; X < 3; ++X)
             if (charges[a * 3 + X] != 0.0)
-              throw Error("initial state has charges, but eos.type " + settings_.eos_type + " has none");
+              throw Error("initial state has charges, but eos.type " + settings_.eos.type + " has none");
       std::visit(
           [&](const auto& eos) {
             for (Index a = 0; a < n; ++a) {
@@ -226,12 +228,12 @@ class Simulation final : public SimulationBase {
         if (skip_dead_) mark_dead(particles_.state.data());
         if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
         if (sources_) record_step_totals(particles_.state.data());
-        if (settings_.stop_when_frozen && criterion_.enabled() && frozen_count_ == particles_.size()) {
+        if (settings_.freezeout.stop_when_frozen && criterion_.enabled() && frozen_count_ == particles_.size()) {
           finished_ = true;  // the whole fluid has frozen out: no step (0 cancels it)
           return 0.0;
         }
-        if (settings_.dt > 0.0) check_fixed_step(settings_.dt);
-        double dt = settings_.dt > 0.0 ? settings_.dt : cfl_step();
+        if (settings_.time.dt > 0.0) check_fixed_step(settings_.time.dt);
+        double dt = settings_.time.dt > 0.0 ? settings_.time.dt : cfl_step();
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
         if (sources_) {
           const double next = sources_->next_event_time(tau_);
@@ -245,7 +247,7 @@ class Simulation final : public SimulationBase {
         if (dt >= remaining * (1.0 - 1e-9)) {
           dt = remaining;
           lands = true;
-        } else if (settings_.dt <= 0.0 && dt > 0.5 * remaining) {
+        } else if (settings_.time.dt <= 0.0 && dt > 0.5 * remaining) {
           dt = 0.5 * remaining;  // two equal adaptive steps rather than a long one and a sliver
         }
         return dt;
@@ -554,7 +556,7 @@ class Simulation final : public SimulationBase {
     if (Charged) names.insert(names.end(), {"specific_charge", "charge_density"});
     if (ceos_) names.push_back("chemical_potential");
     if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved", "velocity_gradient"});
-    if (Viscous && settings_.gradient_correction) names.push_back("relaxation_velocity_gradient");
+    if (Viscous && settings_.sph.gradient_correction) names.push_back("relaxation_velocity_gradient");
     return names;
   }
 
@@ -577,7 +579,7 @@ class Simulation final : public SimulationBase {
     // grad u) and the gradient of u_hat the relaxation equations use (gradient_correction, with
     // gradient_deconvolution).
     if (Viscous && name == "velocity_gradient") return {particles_.velocity_gradient.data(), n, D * D, n};
-    if (Viscous && settings_.gradient_correction && name == "relaxation_velocity_gradient")
+    if (Viscous && settings_.sph.gradient_correction && name == "relaxation_velocity_gradient")
       return {particles_.gradient_correction.data(), n, D * D, n};
     auto one = [&](std::vector<double>& v) { return FieldView{v.data(), n, 1, n}; };
     if (name == "weight") return one(particles_.weight);
@@ -610,7 +612,7 @@ class Simulation final : public SimulationBase {
     // cells of the neighbour list's size: a cell's particles end up contiguous, so the pairs of
     // a particle lie in 3^D short runs of memory
     double cell[3];
-    for (int k = 0; k < D; ++k) cell[k] = scale_[k] * CubicSpline::support * (1.0 + settings_.skin);
+    for (int k = 0; k < D; ++k) cell[k] = scale_[k] * CubicSpline::support * (1.0 + settings_.sph.skin);
     particle_id_ = morton_order(D, pos, n, cell);
     std::vector<double> moved(n);
     auto permute = [&](double* f) {
@@ -642,7 +644,7 @@ class Simulation final : public SimulationBase {
     const double* pos[3];
     positions_of(y, pos);
     const SupportShape shape = kEta == 2 ? SupportShape::Cylinder : SupportShape::Sphere;
-    neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.skin, /*half=*/true);
+    neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.sph.skin, /*half=*/true);
     update_skip_rows();
   }
 
@@ -780,11 +782,11 @@ class Simulation final : public SimulationBase {
     // in velocity_gradient, and (gradient correction) L^i_j = sum nu (x_b - x_a)^i grad_j W
     // and A^i_j = sum nu (u_b - u_a)^i grad_j W of u_hat itself (the relaxation equations keep
     // the linear-exact gradient of u); all are finished per particle below.
-    const bool correct = Viscous && settings_.gradient_correction;
+    const bool correct = Viscous && settings_.sph.gradient_correction;
     if (correct && particles_.gradient_correction.size() != static_cast<std::size_t>(D * D) * n)
       particles_.gradient_correction.assign(static_cast<std::size_t>(D * D) * n, 0.0);  // only when used
     double* lgrad = correct ? particles_.gradient_correction.data() : nullptr;
-    const bool deconvolve = correct && settings_.gradient_deconvolution;
+    const bool deconvolve = correct && settings_.sph.gradient_deconvolution;
     if (deconvolve) correction_usable_.resize(n);
     if (correct) correction_ugrad_.resize(static_cast<std::size_t>(D * D) * n);
     double* agrad = correct ? correction_ugrad_.data() : nullptr;
@@ -994,7 +996,7 @@ class Simulation final : public SimulationBase {
       }
     });
     double inv_h[D];
-    for (int k = 0; k < D; ++k) inv_h[k] = 1.0 / (k == kEta ? settings_.h_eta : settings_.h);
+    for (int k = 0; k < D; ++k) inv_h[k] = 1.0 / (k == kEta ? settings_.sph.h_eta : settings_.sph.h);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (skip && skip[a]) continue;
@@ -1061,12 +1063,12 @@ class Simulation final : public SimulationBase {
       for (Index a = 0; a < n; ++a) {
         if (is_dead(a)) continue;
         const TransportCoefficients tc = coefficients(a);
-        if (settings_.shear) P.tau_pi[a] = tc.tau_pi;
-        if (settings_.bulk) P.tau_Pi[a] = tc.tau_Pi;
+        if (shear_on_) P.tau_pi[a] = tc.tau_pi;
+        if (bulk_on_) P.tau_Pi[a] = tc.tau_Pi;
         double u[4], p5[kShear], pi[4][4] = {};
         tetrad_velocity(y, a, u);
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-        if (settings_.shear) viscous::reconstruct_shear<double>(u, p5, pi);
+        if (shear_on_) viscous::reconstruct_shear<double>(u, p5, pi);
         const double Pi = L.bulk(y)[a];
         const double inv_s2 = 1.0 / (P.sigma_star[a] * P.sigma_star[a]);
         for (int j = 0; j < D; ++j)
@@ -1318,8 +1320,8 @@ class Simulation final : public SimulationBase {
     // Jets couple to the fluid that has not frozen out (sources.hpp); frozen_ changes only at
     // step starts, so every stage of a step sees the same medium.
     if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(in.n)) in.frozen = frozen_.data();
-    in.h = settings_.h;
-    in.h_eta = settings_.h_eta;
+    in.h = settings_.sph.h;
+    in.h_eta = settings_.sph.h_eta;
     return in;
   }
 
@@ -1411,7 +1413,7 @@ class Simulation final : public SimulationBase {
     return C - J * current_time_component(y, a, X) / particles_.sigma_star[a];
   }
 
-  /// Charge diffusion (charged runs with settings.diffusion), part 1: grad(mu/T) by the
+  /// Charge diffusion (charged runs with hydro.diffusion on), part 1: grad(mu/T) by the
   /// difference form, and the change of each particle's charge, dC_X/dtau = -J (div W_X)/sigma*
   /// by the pair-antisymmetric form (the totals stay exact to round-off), where
   /// W^k = V^k - V^0 u^k/gamma is the current relative to the particle (tetrad components).
@@ -1524,7 +1526,7 @@ class Simulation final : public SimulationBase {
       if (is_dead(a)) continue;  // zero_rates() cleared its currents' rates
       double kappa[3][3], tau_V;
       const double T = P.temperature[a];
-      diffusion_coefficients(diffusion_settings_, T, kappa, tau_V);
+      diffusion_coefficients(diffusion_transport_, T, kappa, tau_V);
       const double g = P.gamma[a];
       double u[4] = {g, 0, 0, 0}, acc[4] = {0, 0, 0, 0};  // tetrad
       for (int k = 0; k < D; ++k) {
@@ -1799,7 +1801,7 @@ class Simulation final : public SimulationBase {
     for (int i = 0; i < D; ++i)
       for (int j = 0; j < D; ++j) p.dudx[axes_[j] - 1][axes_[i]] = P.velocity_gradient[(i * D + j) * n + a];
     velocity_to_u_gradient(p.u, p.dudx);
-    p.corrected = settings_.gradient_correction;
+    p.corrected = settings_.sph.gradient_correction;
     if (p.corrected) {
       for (auto& row : p.dudx_corrected)
         for (double& v : row) v = 0.0;
@@ -1835,9 +1837,9 @@ class Simulation final : public SimulationBase {
     p.source_dS = 0.0;
     for (int X = 0; X < 3; ++X) p.source_dN[X] = 0.0;
     p.tc = coefficients(a);
-    p.shear = settings_.shear;
-    p.bulk = settings_.bulk;
-    p.vorticity = settings_.shear && transport_.vorticity;
+    p.shear = shear_on_;
+    p.bulk = bulk_on_;
+    p.vorticity = shear_on_ && transport_.vorticity;
     return p;
   }
 
@@ -1906,12 +1908,12 @@ class Simulation final : public SimulationBase {
     // Output layout: 00 01 02 03 11 12 13 22 23 33 -> evolved 11 12 13 22 23 = columns 4 5 6 7 8.
     for (Index a = 0; a < n; ++a) {
       for (int q = 0; q < kShear; ++q) {
-        const double v = (shear_stress && settings_.shear) ? shear_stress[user_index(a) * 10 + 4 + q] : 0.0;
+        const double v = (shear_stress && shear_on_) ? shear_stress[user_index(a) * 10 + 4 + q] : 0.0;
         if (!std::isfinite(v))
           throw Error("initial shear stress of particle " + std::to_string(user_index(a)) + " is not finite");
         L.shear(y, q)[a] = units::gev_per_fm3_to_internal(v);
       }
-      const double Pi = (bulk_pressure && settings_.bulk) ? bulk_pressure[user_index(a)] : 0.0;
+      const double Pi = (bulk_pressure && bulk_on_) ? bulk_pressure[user_index(a)] : 0.0;
       if (!std::isfinite(Pi))
         throw Error("initial bulk pressure of particle " + std::to_string(user_index(a)) + " is not finite");
       L.bulk(y)[a] = units::gev_per_fm3_to_internal(Pi);
@@ -1929,8 +1931,8 @@ class Simulation final : public SimulationBase {
         viscous::Kinematics kin;
         viscous::kinematics(p, acc, kin, p.corrected ? p.dudx_corrected : p.dudx);  // as the relaxation sees it
         static constexpr int ia[5] = {1, 1, 1, 2, 2}, ib[5] = {1, 2, 3, 2, 3};
-        for (int q = 0; q < kShear; ++q) next[q * n + a] = settings_.shear ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
-        next[kShear * n + a] = settings_.bulk ? -p.tc.zeta * kin.theta : 0.0;
+        for (int q = 0; q < kShear; ++q) next[q * n + a] = shear_on_ ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
+        next[kShear * n + a] = bulk_on_ ? -p.tc.zeta * kin.theta : 0.0;
       }
       for (Index a = 0; a < n; ++a) {
         for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] = next[q * n + a];
@@ -1942,7 +1944,7 @@ class Simulation final : public SimulationBase {
   /// The regulator (off by default): scales pi back where sqrt(pi:pi)/P exceeds its bound
   /// and Pi where |Pi|/P does, using P of the last evaluation; each action is counted.
   void regulate() {
-    const double max_shear = settings_.max_inverse_reynolds, max_bulk = settings_.max_bulk_inverse_reynolds;
+    const double max_shear = settings_.hydro.regulator.max_inverse_reynolds, max_bulk = settings_.hydro.regulator.max_bulk_inverse_reynolds;
     if (!(max_shear > 0.0) && !(max_bulk > 0.0)) return;
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
@@ -1958,7 +1960,7 @@ class Simulation final : public SimulationBase {
       double u[4];
       tetrad_velocity(y, a, u);
       double dT00 = 0.0;
-      if (settings_.shear && max_shear > 0.0) {
+      if (shear_on_ && max_shear > 0.0) {
         double p5[kShear], pi[4][4] = {};
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
         viscous::reconstruct_shear<double>(u, p5, pi);
@@ -1970,7 +1972,7 @@ class Simulation final : public SimulationBase {
           ++actions;
         }
       }
-      if (settings_.bulk && max_bulk > 0.0) {
+      if (bulk_on_ && max_bulk > 0.0) {
         const double Pi = L.bulk(y)[a];
         if (std::abs(Pi) > max_bulk * P) {
           const double bounded = std::copysign(max_bulk * P, Pi);
@@ -1995,14 +1997,14 @@ class Simulation final : public SimulationBase {
       double u[4], p5[kShear], pi[4][4] = {};
       tetrad_velocity(y, a, u);
       for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-      if (settings_.shear) viscous::reconstruct_shear<double>(u, p5, pi);
+      if (shear_on_) viscous::reconstruct_shear<double>(u, p5, pi);
       for (int c = 0; c < 10; ++c) shear.data[a * 10 + c] = units::internal_to_gev_per_fm3(pi[ra[c]][rb[c]]);
       const double P = particles_.pressure[a], Pi = L.bulk(y)[a];
       bulk[a] = units::internal_to_gev_per_fm3(Pi);
       re_shear[a] = std::sqrt(std::max(0.0, viscous::contract(pi, pi))) / P;
       re_bulk[a] = std::abs(Pi) / P;
-      kn_shear[a] = settings_.shear ? particles_.tau_pi[a] * std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])) : 0.0;
-      kn_bulk[a] = settings_.bulk ? particles_.tau_Pi[a] * std::abs(particles_.expansion_rate[a]) : 0.0;
+      kn_shear[a] = shear_on_ ? particles_.tau_pi[a] * std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])) : 0.0;
+      kn_bulk[a] = bulk_on_ ? particles_.tau_Pi[a] * std::abs(particles_.expansion_rate[a]) : 0.0;
       theta[a] = particles_.expansion_rate[a];
       // Nonlinear causality class (causality.hpp, docs/physics.md §7; the conditions are those of
       // the equations without the vorticity term).
@@ -2011,16 +2013,16 @@ class Simulation final : public SimulationBase {
       ci.e = particles_.energy_density[a];
       ci.P = P;
       ci.cs2 = particles_.sound_speed_squared[a];
-      ci.Pi = settings_.bulk ? Pi : 0.0;
+      ci.Pi = bulk_on_ ? Pi : 0.0;
       viscous::rest_frame_eigenvalues(u, pi, ci.Lambda);
-      if (settings_.shear) {
+      if (shear_on_) {
         ci.eta = tc.eta;
         ci.tau_pi = tc.tau_pi;
         ci.delta_pipi = tc.delta_pipi;
         ci.tau_pipi = tc.tau_pipi;
         ci.lambda_piPi = tc.lambda_piPi;
       }
-      if (settings_.bulk) {
+      if (bulk_on_) {
         ci.zeta = tc.zeta;
         ci.tau_Pi = tc.tau_Pi;
         ci.delta_PiPi = tc.delta_PiPi;
@@ -2061,7 +2063,7 @@ class Simulation final : public SimulationBase {
     for (int X = 0; X < 3; ++X) rec[22 + X] = ceos_ ? P.chemical_potential[X * P.size() + a] : 0.0;
     if constexpr (Viscous) {
       rec[11] = L.bulk(y)[a];
-      if (settings_.shear) {
+      if (shear_on_) {
         double p5[kShear], pi[4][4] = {};
         for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
         viscous::reconstruct_shear<double>(u, p5, pi);
@@ -2275,7 +2277,7 @@ class Simulation final : public SimulationBase {
     const StateLayout& L = particles_.layout;
     double smax = 0.0, relax = std::numeric_limits<double>::infinity(), strain = 0.0;
     const auto& P = particles_;
-    const bool shear = settings_.shear, bulk = settings_.bulk;
+    const bool shear = shear_on_, bulk = bulk_on_;
 #pragma omp parallel for reduction(max : smax, strain) reduction(min : relax) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
@@ -2292,7 +2294,7 @@ class Simulation final : public SimulationBase {
           if (!is_dead(a)) relax = std::min(relax, diffusion_relaxation_time_of(a));
     StepLimits lim;
     lim.length = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < D; ++k) lim.length = std::min(lim.length, k == kEta ? tau_ * settings_.h_eta : settings_.h);
+    for (int k = 0; k < D; ++k) lim.length = std::min(lim.length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
     lim.signal_speed = smax;
     lim.relaxation_time = relax;
     lim.deformation_rate = strain;
@@ -2311,7 +2313,7 @@ class Simulation final : public SimulationBase {
   }
   double diffusion_relaxation_time_of(Index a) const {
     double kappa[3][3], tau_V;
-    diffusion_coefficients(diffusion_settings_, particles_.temperature[a], kappa, tau_V);
+    diffusion_coefficients(diffusion_transport_, particles_.temperature[a], kappa, tau_V);
     return tau_V;
   }
   /// The (user-index) particles that set each limit of lim (exact matches of the reduced values).
@@ -2323,8 +2325,8 @@ class Simulation final : public SimulationBase {
       if (is_dead(a)) continue;
       if (lim.signal_particle < 0 && signal_speed_of(y, L, a) == lim.signal_speed) lim.signal_particle = user_index(a);
       if constexpr (Viscous) {
-        if (lim.relaxation_particle < 0 && ((settings_.shear && particles_.tau_pi[a] == lim.relaxation_time) ||
-                                            (settings_.bulk && particles_.tau_Pi[a] == lim.relaxation_time)))
+        if (lim.relaxation_particle < 0 && ((shear_on_ && particles_.tau_pi[a] == lim.relaxation_time) ||
+                                            (bulk_on_ && particles_.tau_Pi[a] == lim.relaxation_time)))
           lim.relaxation_particle = user_index(a);
         if (lim.deformation_particle < 0 && deformation_rate_of(a) == lim.deformation_rate)
           lim.deformation_particle = user_index(a);
@@ -2340,21 +2342,21 @@ class Simulation final : public SimulationBase {
   /// and the fastest deformation: dt <= deformation_factor / max(|theta|, sqrt(sigma:sigma)).
   double adaptive_step(const StepLimits& lim, const char** limiter) const {
     const double smax = lim.signal_speed, relax = lim.relaxation_time, strain = lim.deformation_rate;
-    double dt = smax > 0.0 ? settings_.cfl * lim.length / smax : settings_.dt_max;
+    double dt = smax > 0.0 ? settings_.time.cfl * lim.length / smax : settings_.time.dt_max;
     *limiter = smax > 0.0 ? "cfl" : "dt_max";
-    if ((Viscous || diffusion_) && std::isfinite(relax) && settings_.relaxation_factor * relax < dt) {
-      dt = settings_.relaxation_factor * relax;
+    if ((Viscous || diffusion_) && std::isfinite(relax) && settings_.time.relaxation_factor * relax < dt) {
+      dt = settings_.time.relaxation_factor * relax;
       *limiter = "relaxation";
     }
     // Viscous runs: no particle deforms by more than deformation_factor in one step (the
     // entropy production pi:sigma/T and the stresses' growth are then resolved where a
     // source or a shock drives extreme gradients).
-    if (Viscous && settings_.deformation_factor > 0.0 && strain > 0.0 && settings_.deformation_factor / strain < dt) {
-      dt = settings_.deformation_factor / strain;
+    if (Viscous && settings_.time.deformation_factor > 0.0 && strain > 0.0 && settings_.time.deformation_factor / strain < dt) {
+      dt = settings_.time.deformation_factor / strain;
       *limiter = "deformation";
     }
-    if (settings_.dt_max < dt) {
-      dt = settings_.dt_max;
+    if (settings_.time.dt_max < dt) {
+      dt = settings_.time.dt_max;
       *limiter = "dt_max";
     }
     return dt;
@@ -2437,10 +2439,10 @@ class Simulation final : public SimulationBase {
       double u[4], p5[kShear], pi[4][4] = {};
       tetrad_velocity(y, a, u);
       for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-      if (settings_.shear) viscous::reconstruct_shear<double>(u, p5, pi);
+      if (shear_on_) viscous::reconstruct_shear<double>(u, p5, pi);
       const double re = std::sqrt(std::max(0.0, viscous::contract(pi, pi))) / P.pressure[a];
       const double re_bulk = std::abs(L.bulk(y)[a]) / P.pressure[a];
-      const double kn = settings_.shear ? P.tau_pi[a] * std::sqrt(std::max(0.0, P.shear_rate_squared[a])) : 0.0;
+      const double kn = shear_on_ ? P.tau_pi[a] * std::sqrt(std::max(0.0, P.shear_rate_squared[a])) : 0.0;
       text += ", sqrt(pi:pi)/P = " + format_number(re) + ", |Pi|/P = " + format_number(re_bulk) +
               ", Knudsen tau_pi sqrt(sigma:sigma) = " + format_number(kn);
       if (std::max(re, re_bulk) > 1.0)
@@ -2489,6 +2491,8 @@ class Simulation final : public SimulationBase {
   }
 
   Settings settings_;
+  // hydro.shear / hydro.bulk on: read in the particle loops, so kept as flags (on() compares strings).
+  bool shear_on_ = false, bulk_on_ = false;
   EquationOfState eos_;                         ///< closed-form uncharged EoS (when ceos_ is empty)
   std::optional<ChargedEquationOfState> ceos_;  ///< charged family, if the run uses one
   std::optional<SourceSet> sources_;            ///< source terms, if any (no source work otherwise)
@@ -2502,7 +2506,7 @@ class Simulation final : public SimulationBase {
   std::vector<std::uint8_t> skip_row_;  ///< rows the pair passes skip (rows_to_skip)
   std::int64_t skip_row_builds_ = -1;   ///< the list build skip_row_ belongs to
   Index dead_count_ = 0;
-  DiffusionSettings diffusion_settings_;
+  DiffusionTransport diffusion_transport_;
   TransportSettings transport_;
   Kernel kernel_;
   /// dx^k/dtau (D n) of the last density pass: the position block of the rates buffer it was

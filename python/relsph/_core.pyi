@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'EngineError', 'EoSLadder', 'HBARC', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'Settings', 'Simulation', 'TanhConformalEoS', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
+__all__: list[str] = ['BulkCoefficientSettings', 'BulkSettings', 'CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'DiffusionSettings', 'EngineError', 'EoSLadder', 'EoSSettings', 'FreezeoutSettings', 'HBARC', 'HydroSettings', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'RegulatorSettings', 'SPHSettings', 'Settings', 'ShearCoefficientSettings', 'ShearSettings', 'Simulation', 'TanhConformalEoS', 'TimeSettings', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
 class EngineError(RuntimeError):
     pass
 class ConformalEoS:
@@ -319,131 +319,14 @@ class EoSLadder:
     @property
     def tanh_conformal(self) -> TanhConformalEoS:
         ...
-class Settings:
+class SPHSettings:
     """
-    Engine settings (fm, fm/c, GeV); the configuration keys they come from are in docs/config.md.
+    Engine settings of the sph section.
     """
-    bulk: bool
-    bulk_model: str
-    coordinates: str
-    diffusion: bool
-    eos_type: str
-    eta_from_enthalpy: bool
-    freezeout: str
     gradient_correction: bool
     gradient_deconvolution: bool
-    integrator: str
-    shear: bool
-    shear_model: str
-    skip_dead: bool
     sort_particles: bool
-    stop_when_frozen: bool
-    vorticity: bool
     def __init__(self) -> None:
-        ...
-    @property
-    def T_kink(self) -> float:
-        ...
-    @T_kink.setter
-    def T_kink(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def T_peak(self) -> float:
-        ...
-    @T_peak.setter
-    def T_peak(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def bulk_power(self) -> float:
-        ...
-    @bulk_power.setter
-    def bulk_power(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def cfl(self) -> float:
-        ...
-    @cfl.setter
-    def cfl(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def charges(self) -> list[str]:
-        """
-        Conserved charges evolved: a list of 'B', 'S', 'Q'.
-        """
-    @charges.setter
-    def charges(self, arg0: collections.abc.Sequence[str]) -> None:
-        ...
-    @property
-    def deformation_factor(self) -> float:
-        ...
-    @deformation_factor.setter
-    def deformation_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def delta_PiPi_ratio(self) -> float:
-        ...
-    @delta_PiPi_ratio.setter
-    def delta_PiPi_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def delta_pipi_ratio(self) -> float:
-        ...
-    @delta_pipi_ratio.setter
-    def delta_pipi_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def diffusion_tau_coefficient(self) -> float:
-        ...
-    @diffusion_tau_coefficient.setter
-    def diffusion_tau_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def dimension(self) -> int:
-        ...
-    @dimension.setter
-    def dimension(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def dt(self) -> float:
-        ...
-    @dt.setter
-    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def dt_max(self) -> float:
-        ...
-    @dt_max.setter
-    def dt_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def eos_T_ref(self) -> float:
-        ...
-    @eos_T_ref.setter
-    def eos_T_ref(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def eos_c(self) -> float:
-        ...
-    @eos_c.setter
-    def eos_c(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def eos_cs2(self) -> float:
-        ...
-    @eos_cs2.setter
-    def eos_cs2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def eta_over_s(self) -> float:
-        ...
-    @eta_over_s.setter
-    def eta_over_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def freezeout_value(self) -> float:
-        ...
-    @freezeout_value.setter
-    def freezeout_value(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def h(self) -> float:
@@ -458,60 +341,41 @@ class Settings:
     def h_eta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def kappa_over_T2(self) -> list[float]:
-        """
-        9 values, row-major (B, S, Q)
-        """
-    @kappa_over_T2.setter
-    def kappa_over_T2(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+    def skin(self) -> float:
+        ...
+    @skin.setter
+    def skin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class TimeSettings:
+    """
+    Engine settings of the time section.
+    """
+    integrator: str
+    def __init__(self) -> None:
         ...
     @property
-    def lambda_Pipi_ratio(self) -> float:
+    def cfl(self) -> float:
         ...
-    @lambda_Pipi_ratio.setter
-    def lambda_Pipi_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def lambda_piPi_ratio(self) -> float:
-        ...
-    @lambda_piPi_ratio.setter
-    def lambda_piPi_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @cfl.setter
+    def cfl(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def max_bulk_inverse_reynolds(self) -> float:
+    def deformation_factor(self) -> float:
         ...
-    @max_bulk_inverse_reynolds.setter
-    def max_bulk_inverse_reynolds(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_inverse_reynolds(self) -> float:
-        ...
-    @max_inverse_reynolds.setter
-    def max_inverse_reynolds(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @deformation_factor.setter
+    def deformation_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def phi1_ratio(self) -> float:
+    def dt(self) -> float:
         ...
-    @phi1_ratio.setter
-    def phi1_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def phi3_ratio(self) -> float:
-        ...
-    @phi3_ratio.setter
-    def phi3_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @dt.setter
+    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def phi6_ratio(self) -> float:
+    def dt_max(self) -> float:
         ...
-    @phi6_ratio.setter
-    def phi6_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def phi7_ratio(self) -> float:
-        ...
-    @phi7_ratio.setter
-    def phi7_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @dt_max.setter
+    def dt_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def relaxation_factor(self) -> float:
@@ -519,17 +383,88 @@ class Settings:
     @relaxation_factor.setter
     def relaxation_factor(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class EoSSettings:
+    """
+    Engine settings of the eos section (closed-form uncharged families).
+    """
+    type: str
+    def __init__(self) -> None:
+        ...
     @property
-    def skew(self) -> float:
+    def T_ref(self) -> float:
         ...
-    @skew.setter
-    def skew(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @T_ref.setter
+    def T_ref(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def skin(self) -> float:
+    def c(self) -> float:
         ...
-    @skin.setter
-    def skin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @c.setter
+    def c(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def cs2(self) -> float:
+        ...
+    @cs2.setter
+    def cs2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ShearCoefficientSettings:
+    """
+    Engine settings of hydro.shear.coefficients.
+    """
+    vorticity: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def delta_pipi(self) -> float:
+        ...
+    @delta_pipi.setter
+    def delta_pipi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lambda_piPi(self) -> float:
+        ...
+    @lambda_piPi.setter
+    def lambda_piPi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def phi6(self) -> float:
+        ...
+    @phi6.setter
+    def phi6(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def phi7(self) -> float:
+        ...
+    @phi7.setter
+    def phi7(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau_pipi(self) -> float:
+        ...
+    @tau_pipi.setter
+    def tau_pipi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ShearSettings:
+    """
+    Engine settings of hydro.shear.
+    """
+    coefficients: ShearCoefficientSettings
+    eta_definition: str
+    model: str
+    def __init__(self) -> None:
+        ...
+    @property
+    def T_kink(self) -> float:
+        ...
+    @T_kink.setter
+    def T_kink(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def eta_over_s(self) -> float:
+        ...
+    @eta_over_s.setter
+    def eta_over_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def slope_high(self) -> float:
@@ -544,10 +479,66 @@ class Settings:
     def slope_low(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def tau0(self) -> float:
+    def tau_pi_coefficient(self) -> float:
         ...
-    @tau0.setter
-    def tau0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @tau_pi_coefficient.setter
+    def tau_pi_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class BulkCoefficientSettings:
+    """
+    Engine settings of hydro.bulk.coefficients.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def delta_PiPi(self) -> float:
+        ...
+    @delta_PiPi.setter
+    def delta_PiPi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lambda_Pipi(self) -> float:
+        ...
+    @lambda_Pipi.setter
+    def lambda_Pipi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def phi1(self) -> float:
+        ...
+    @phi1.setter
+    def phi1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def phi3(self) -> float:
+        ...
+    @phi3.setter
+    def phi3(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class BulkSettings:
+    """
+    Engine settings of hydro.bulk.
+    """
+    coefficients: BulkCoefficientSettings
+    model: str
+    def __init__(self) -> None:
+        ...
+    @property
+    def T_peak(self) -> float:
+        ...
+    @T_peak.setter
+    def T_peak(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def power(self) -> float:
+        ...
+    @power.setter
+    def power(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def skew(self) -> float:
+        ...
+    @skew.setter
+    def skew(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tau_Pi_coefficient(self) -> float:
@@ -562,24 +553,6 @@ class Settings:
     def tau_Pi_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def tau_pi_coefficient(self) -> float:
-        ...
-    @tau_pi_coefficient.setter
-    def tau_pi_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def tau_pipi_ratio(self) -> float:
-        ...
-    @tau_pipi_ratio.setter
-    def tau_pipi_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def threads(self) -> int:
-        ...
-    @threads.setter
-    def threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
     def width(self) -> float:
         ...
     @width.setter
@@ -591,13 +564,111 @@ class Settings:
     @zeta_over_s.setter
     def zeta_over_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class DiffusionSettings:
+    """
+    Engine settings of hydro.diffusion.
+    """
+    model: str
+    def __init__(self) -> None:
+        ...
+    @property
+    def kappa_over_T2(self) -> list[float]:
+        ...
+    @kappa_over_T2.setter
+    def kappa_over_T2(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def tau_coefficient(self) -> float:
+        ...
+    @tau_coefficient.setter
+    def tau_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class RegulatorSettings:
+    """
+    Engine settings of hydro.regulator.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def max_bulk_inverse_reynolds(self) -> float:
+        ...
+    @max_bulk_inverse_reynolds.setter
+    def max_bulk_inverse_reynolds(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_inverse_reynolds(self) -> float:
+        ...
+    @max_inverse_reynolds.setter
+    def max_inverse_reynolds(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HydroSettings:
+    """
+    Engine settings of the hydro section.
+    """
+    bulk: BulkSettings
+    diffusion: DiffusionSettings
+    regulator: RegulatorSettings
+    shear: ShearSettings
+    def __init__(self) -> None:
+        ...
+    @property
+    def charges(self) -> list[str]:
+        ...
+    @charges.setter
+    def charges(self, arg0: collections.abc.Sequence[str]) -> None:
+        ...
+class FreezeoutSettings:
+    """
+    Engine settings of the freezeout section.
+    """
+    criterion: str
+    skip_dead: bool
+    stop_when_frozen: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def value(self) -> float:
+        ...
+    @value.setter
+    def value(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Settings:
+    """
+    Engine settings, nested like the configuration's sections (fm, fm/c, GeV); the table of fields, units and configuration keys is python/relsph/schema.py.
+    """
+    coordinates: str
+    eos: EoSSettings
+    freezeout: FreezeoutSettings
+    hydro: HydroSettings
+    sph: SPHSettings
+    time: TimeSettings
+    def __init__(self) -> None:
+        ...
+    @property
+    def dimension(self) -> int:
+        ...
+    @dimension.setter
+    def dimension(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau0(self) -> float:
+        ...
+    @tau0.setter
+    def tau0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threads(self) -> int:
+        ...
+    @threads.setter
+    def threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
 class Simulation:
     """
     One event of the SPH engine.
     """
     def __init__(self, settings: Settings, eos: ChargedConformalEoS | ConformalDiagonalEoS | TanhConformalEoS | LatticeEoS | EoSLadder | None = None) -> None:
         """
-        eos: a charged EoS object (ChargedConformalEoS, ConformalDiagonalEoS, TanhConformalEoS, LatticeEoS, EoSLadder); None: the closed-form uncharged EoS named by settings.eos_type.
+        eos: a charged EoS object (ChargedConformalEoS, ConformalDiagonalEoS, TanhConformalEoS, LatticeEoS, EoSLadder); None: the closed-form uncharged EoS named by settings.eos.type.
         """
     def advance(self, tau_target: typing.SupportsFloat | typing.SupportsIndex, max_steps: typing.SupportsInt | typing.SupportsIndex = 1099511627776) -> int:
         """

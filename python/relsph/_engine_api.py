@@ -109,13 +109,13 @@ built engine and this page equal to the stub.
   Milne η alone. Velocities are u^x, u^y, τu^η. In Cartesian coordinates "tau" is the time t.
   Shear stress uses the 10-column output layout of docs/formats.md.
 - **Use.** `python/relsph/run.py` is the one client: `make_settings` fills a `Settings` from a
-  configuration (docs/config.md names the keys), `make_engine` builds the `Simulation` (with an
+  configuration with one loop over the table of python/relsph/schema.py (below), `make_engine` builds the `Simulation` (with an
   EoS object for runs with charges), `initialise` sets the initial state, `advance` steps to a
   time, and `snapshot`, `conservation` and `freezeout_surface` return copies in output units.
 
 ```python
 s = _core.Settings()
-s.dimension, s.coordinates, s.h = 2, "milne", 0.3
+s.dimension, s.coordinates, s.sph.h = 2, "milne", 0.3
 sim = _core.Simulation(s)            # validates the settings; EngineError if they are bad
 sim.initialise(position, u, cell_volume, "energy_density", e)
 sim.advance(tau_target=5.0)          # steps until tau == 5.0 exactly
@@ -201,7 +201,9 @@ def _class_section(cls: ast.ClassDef) -> list[str]:
     if constants:
         out += ["| class constant | type and value |", "|---|---|"]
         out += [f"| `{k}` | `{constants[k]}` |" for k in sorted(constants)] + [""]
-    rows = {k: (t, a, "") for k, (t, a) in fields.items()}
+    from relsph.schema import field_doc
+
+    rows = {k: (t, a, field_doc(cls.name, k)) for k, (t, a) in fields.items()}
     rows.update({k: (p["type"], p["access"], p["doc"]) for k, p in properties.items()})
     if rows:
         out += ["| attribute | type | access | meaning |", "|---|---|---|---|"]
@@ -231,7 +233,12 @@ def engine_api_markdown(stub: str | None = None) -> str:
             functions.setdefault(node.name, []).append(node)
         elif isinstance(node, ast.ClassDef):
             classes[node.name] = node
-    out = [_INTRO, "## Module constants", "", "| name | type and value |", "|---|---|"]
+    from relsph.schema import settings_table
+
+    out = [_INTRO, "## Settings", "",
+           "The engine settings and the configuration keys they come from (python/relsph/schema.py; the "
+           "defaults are the configuration's, docs/config.md):", "", settings_table().rstrip("\n"), "",
+           "## Module constants", "", "| name | type and value |", "|---|---|"]
     out += [f"| `{k}` | `{constants[k]}` |" for k in sorted(constants)] + ["", "## Functions", ""]
     for name in sorted(functions):
         for fn in functions[name]:

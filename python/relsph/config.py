@@ -646,7 +646,7 @@ class BulkConfig(_Section):
     tau_Pi_coefficient: float = Field(
         1.0 / 15.0, gt=0, description="tau_Pi = C zeta/((1/3 - c_s^2)^2 (e+P))"
     )
-    tau_Pi_min: float = Field(0.0, ge=0, description="fm; lower bound on tau_Pi")
+    tau_Pi_min: float = Field(0.0, ge=0, description="fm/c; lower bound on tau_Pi")
     second_order: Literal["dnmr", "israel-stewart", "custom"] = "dnmr"
     coefficients: BulkCoefficients = Field(default_factory=BulkCoefficients)
 

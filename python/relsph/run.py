@@ -140,103 +140,16 @@ def _core_module() -> Any:
     return _core
 
 
-def _set(settings: Any, name: str, value: Any) -> None:
-    """Set one ``_core.Settings`` field; an engine that lacks it is a loud error."""
-    try:
-        setattr(settings, name, value)
-    except AttributeError:
-        raise RunError(
-            f"relsph: run: the compiled engine has no setting {name!r} (relsph._core is older than "
-            "the Python package); rebuild it with 'pip install --no-build-isolation .'"
-        ) from None
-
-
 def make_settings(cfg: RunConfig, core: Any = None) -> Any:
-    """The ``_core.Settings`` for a configuration (see docs/engine_api.md).
+    """The ``_core.Settings`` for a configuration: one loop over the table of
+    :mod:`relsph.schema` (docs/engine_api.md). An engine that lacks a setting is a
+    :class:`RunError` naming it."""
+    from relsph import schema
 
-    Every viscous setting is written, also for an ideal run, so that an engine without them
-    fails here with a :class:`RunError` naming the setting rather than running ideal hydro.
-    """
-    core = core if core is not None else _core_module()
-    s = core.Settings()
-    s.dimension = int(cfg.dimension)
-    s.coordinates = cfg.coordinates
-    # Smoothing lengths of axes the geometry lacks stay at the engine's default (unused).
-    if cfg.sph.h is not None:
-        s.h = float(cfg.sph.h)
-    if cfg.sph.h_eta is not None:
-        s.h_eta = float(cfg.sph.h_eta)
-    s.skin = float(cfg.sph.skin)
-    _set(s, "gradient_correction", bool(cfg.sph.gradient_correction))
-    _set(s, "gradient_deconvolution", bool(cfg.sph.gradient_deconvolution))
-    if cfg.sph.sort_particles:
-        _set(s, "sort_particles", True)
-    s.integrator = cfg.time.integrator
-    s.dt = float(cfg.time.dt) if cfg.time.dt is not None else 0.0
-    s.cfl = float(cfg.time.cfl)
-    s.dt_max = float(cfg.time.dt_max)
-    s.tau0 = float(cfg.initial_conditions.tau0)
-    s.eos_type = cfg.eos.type
-    s.eos_c = float(cfg.eos.c)
-    s.threads = int(cfg.threads) if cfg.threads is not None else 0
-
-    eos = cfg.eos
-    if eos.cs2 is not None:
-        _set(s, "eos_cs2", float(eos.cs2))
-    _set(s, "eos_T_ref", float(eos.T_ref))
-    _set(s, "relaxation_factor", float(cfg.time.relaxation_factor))
-    _set(s, "deformation_factor", float(cfg.time.deformation_factor))
-    if cfg.freezeout.criterion != "off":
-        _set(s, "freezeout", cfg.freezeout.criterion)
-        _set(s, "freezeout_value", cfg.freezeout.value)
-        _set(s, "skip_dead", bool(cfg.freezeout.skip_dead))
-        _set(s, "stop_when_frozen", bool(cfg.freezeout.stop_when_frozen))
-
-    shear = cfg.hydro.shear
-    _set(s, "shear", bool(shear.on))
-    if shear.on:
-        _set(s, "shear_model", shear.model)
-    _set(s, "eta_over_s", float(shear.eta_over_s))
-    _set(s, "T_kink", float(shear.T_kink))
-    _set(s, "slope_low", float(shear.slope_low))
-    _set(s, "slope_high", float(shear.slope_high))
-    _set(s, "eta_from_enthalpy", shear.eta_definition == "enthalpy")
-    _set(s, "tau_pi_coefficient", float(shear.tau_pi_coefficient))
-    sc = shear.coefficients
-    _set(s, "delta_pipi_ratio", float(sc.delta_pipi))
-    _set(s, "tau_pipi_ratio", float(sc.tau_pipi))
-    _set(s, "lambda_piPi_ratio", float(sc.lambda_piPi))
-    _set(s, "phi6_ratio", float(sc.phi6))
-    _set(s, "phi7_ratio", float(sc.phi7))
-    _set(s, "vorticity", bool(sc.vorticity))
-
-    bulk = cfg.hydro.bulk
-    _set(s, "bulk", bool(bulk.on))
-    if bulk.on:
-        _set(s, "bulk_model", bulk.model)
-    _set(s, "zeta_over_s", float(bulk.zeta_over_s))
-    _set(s, "bulk_power", float(bulk.power))
-    _set(s, "T_peak", float(bulk.T_peak))
-    _set(s, "width", float(bulk.width))
-    _set(s, "skew", float(bulk.skew))
-    _set(s, "tau_Pi_coefficient", float(bulk.tau_Pi_coefficient))
-    _set(s, "tau_Pi_min", float(bulk.tau_Pi_min))
-    bc = bulk.coefficients
-    _set(s, "delta_PiPi_ratio", float(bc.delta_PiPi))
-    _set(s, "lambda_Pipi_ratio", float(bc.lambda_Pipi))
-    _set(s, "phi1_ratio", float(bc.phi1))
-    _set(s, "phi3_ratio", float(bc.phi3))
-
-    _set(s, "charges", list(cfg.hydro.charges))
-    diffusion = cfg.hydro.diffusion
-    _set(s, "diffusion", bool(diffusion.on))
-    _set(s, "kappa_over_T2", diffusion.matrix())
-    _set(s, "diffusion_tau_coefficient", float(diffusion.tau_coefficient))
-
-    reg = cfg.hydro.regulator
-    _set(s, "max_inverse_reynolds", float(reg.max_inverse_reynolds or 0.0))
-    _set(s, "max_bulk_inverse_reynolds", float(reg.max_bulk_inverse_reynolds or 0.0))
-    return s
+    try:
+        return schema.make_settings(cfg, core if core is not None else _core_module())
+    except schema.SettingsError as exc:
+        raise RunError(str(exc)) from None
 
 
 def initialise_arguments(cfg: RunConfig, state: Any) -> dict[str, Any]:

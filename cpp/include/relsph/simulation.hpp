@@ -12,80 +12,11 @@
 
 #include "relsph/eos_ladder.hpp"
 #include "relsph/particles.hpp"
+#include "relsph/settings.hpp"
 #include "relsph/sources.hpp"
 #include "relsph/transport.hpp"
 
 namespace relsph {
-
-/// Run-time settings, already validated by the Python configuration layer and checked again
-/// by the factory. Units: fm, fm/c; h_eta dimensionless.
-struct Settings {
-  int dimension = 2;
-  std::string coordinates = "milne";
-  double h = 0.1;       ///< transverse smoothing length [fm] (Cartesian: every axis)
-  double h_eta = 0.1;   ///< longitudinal smoothing length in eta_s (Milne only)
-  double skin = 0.05;   ///< neighbour-list skin, fraction of the support radius (docs/performance.md)
-  /// Viscous runs: velocity gradients exact for linear flow on any particle arrangement
-  /// (G = A L^{-1}, src/simulation_impl.hpp density pass) in the relaxation equations of pi and Pi
-  /// (and the theta, sigma diagnostics). The entropy production keeps the plain difference
-  /// form, the adjoint of the pair-antisymmetric stress divergence, so energy conservation is
-  /// unchanged (docs/validation.md). Off by default (+16 % per viscous step).
-  bool gradient_correction = false;
-  /// With gradient_correction: one van Cittert deconvolution step on G, removing its O(h^2)
-  /// smoothing error (deconvolve_gradient in src/simulation_impl.hpp). Off by default.
-  bool gradient_deconvolution = false;
-  /// Reorder the particles along a Morton curve at initialise (neighbours near in memory).
-  /// Inputs and outputs keep the user's order (snapshots are returned in it); only the engine's
-  /// storage (Simulation.view, particle_id) is in the sorted order.
-  bool sort_particles = false;
-  std::string integrator = "rk2";
-  double dt = 0.0;      ///< fixed step [fm/c]; 0 = adaptive (CFL)
-  double cfl = 0.25;    ///< adaptive dt = cfl min(h, tau h_eta) / max signal speed
-  double dt_max = 0.1;  ///< cap on the adaptive step [fm/c]
-  double tau0 = 1.0;    ///< initial time [fm/c]
-  std::string eos_type = "conformal";   ///< conformal | constant_cs2
-  double eos_c = 4.6332309550;
-  double eos_cs2 = 1.0 / 3.0;           ///< constant_cs2 only
-  double eos_T_ref = 0.15;              ///< [GeV], constant_cs2 only
-  int threads = 0;      ///< OpenMP threads; 0 = OpenMP default
-
-  // Viscosity (transport.hpp). Temperatures in GeV, slopes in 1/GeV at this interface.
-  bool shear = false;
-  std::string shear_model = "constant";  ///< constant | piecewise
-  double eta_over_s = 0.0, T_kink = 0.154, slope_low = 0.0, slope_high = 0.0;
-  bool eta_from_enthalpy = false;
-  double tau_pi_coefficient = 5.0;
-  double delta_pipi_ratio = 4.0 / 3.0, tau_pipi_ratio = 10.0 / 7.0, lambda_piPi_ratio = 6.0 / 5.0;
-  double phi6_ratio = 0.0, phi7_ratio = 9.0 / 70.0;
-  bool vorticity = true;
-  bool bulk = false;
-  std::string bulk_model = "constant";  ///< constant | cs2_dependent | peaked
-  double zeta_over_s = 0.0, bulk_power = 2.0, T_peak = 0.165, width = 0.01, skew = 0.0;
-  double tau_Pi_coefficient = 1.0 / 15.0, tau_Pi_min = 0.0;
-  double delta_PiPi_ratio = 2.0 / 3.0, lambda_Pipi_ratio = 8.0 / 5.0, phi1_ratio = 0.0, phi3_ratio = 0.0;
-  double relaxation_factor = 0.5;       ///< adaptive dt <= factor min(tau_pi, tau_Pi)
-  double deformation_factor = 0.2;      ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off
-  double max_inverse_reynolds = 0.0;    ///< regulator bound on sqrt(pi:pi)/P; 0 = off
-  double max_bulk_inverse_reynolds = 0.0;  ///< regulator bound on |Pi|/P; 0 = off
-
-  /// Conserved charges evolved, by name ("B", "S", "Q"; any subset). Empty: no charge work at
-  /// all. Charges not listed are zero everywhere.
-  std::vector<std::string> charges;
-  /// Charge diffusion (charged runs): V_X relaxes to kappa grad(mu/T) (transport.hpp).
-  bool diffusion = false;
-  std::vector<double> kappa_over_T2 = std::vector<double>(9, 0.0);  ///< 3 x 3, row-major, order B, S, Q
-  double diffusion_tau_coefficient = 1.0;                           ///< tau_V = C_V / T
-
-  std::string freezeout = "off";      ///< off | temperature | energy_density
-  double freezeout_value = 0.15;      ///< [GeV] or [GeV/fm^3]
-  /// Stop evolving particles that have frozen out and have no live particle within reach.
-  bool skip_dead = false;
-  /// End the run (advance() returns early) once every particle has frozen out.
-  bool stop_when_frozen = false;
-
-  bool viscous() const { return shear || bulk; }
-  bool charged() const { return !charges.empty(); }
-};
 
 /// A per-particle output field: n rows of `columns` values, row-major, in output units.
 struct NamedField {

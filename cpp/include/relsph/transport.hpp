@@ -116,12 +116,12 @@ inline TransportCoefficients transport_coefficients(const TransportSettings& t, 
 
 /// Charge diffusion (docs/physics.md §4.4, §5.4): V_X^mu relaxes, tau_V D V_X + V_X = sum_Y kappa_XY nabla alpha_Y
 /// with alpha_Y = mu_Y/T. kappa_XY = (kappa/T^2)_XY T^2 [1/fm^2], tau_V = C_V / T [fm].
-struct DiffusionSettings {
+struct DiffusionTransport {
   double kappa_over_T2[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   double tau_coefficient = 1.0;  ///< C_V
 };
 
-inline void diffusion_coefficients(const DiffusionSettings& d, double T, double (&kappa)[3][3], double& tau_V) {
+inline void diffusion_coefficients(const DiffusionTransport& d, double T, double (&kappa)[3][3], double& tau_V) {
   const double T2 = T * T;
   for (int X = 0; X < 3; ++X)
     for (int Y = 0; Y < 3; ++Y) kappa[X][Y] = d.kappa_over_T2[X][Y] * T2;
