@@ -191,10 +191,15 @@ sys.exit(cli.main(["run", {str(path)!r}]))
         [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=120
     )
     line = assert_one_line_error(proc, 1)
-    assert line == "relsph: engine: non-finite position of particle 3 at tau = 0.61 fm/c"
+    engine = "relsph: engine: non-finite position of particle 3 at tau = 0.61 fm/c"
+    assert line == (
+        f"{engine}; the last good state (tau = 0.6 fm/c, step 0) and a failure report (group failure) "
+        "are in tiny.h5"
+    )
     out = read_output(tmp_path / "tiny.h5")
-    assert out["run"]["status"] == f"failed: {line}"
+    assert out["run"]["status"] == f"failed: {engine}"
     assert len(out["snapshots"]) == len(out["conservation"]["tau"]) == 1
+    assert out["failure"]["particle"] == 3 and out["failure"]["cause"] == "non_finite"
 
 
 def test_malformed_initial_condition_file(tmp_path: Path) -> None:

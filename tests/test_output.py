@@ -319,12 +319,22 @@ def test_engine_error_mid_run_writes_partial_file(tmp_path: Path, monkeypatch: p
     monkeypatch.setattr(_core, "Simulation", FailingSimulation)
     with pytest.raises(RunError) as info:
         run_simulation(tiny_gubser(tmp_path))
-    assert str(info.value) == FailingSimulation.message
     out = read_output(tmp_path / "out.h5")
+    # the message names where the last good state is: here the 1.02 snapshot (tau_end of the
+    # first output time) is the last state the loop kept before the failure
+    last = out["snapshots"][-1]["tau"]
+    assert str(info.value) == (
+        f"{FailingSimulation.message}; the last good state (tau = {last:.6g} fm/c, step 2) and a failure "
+        f"report (group failure) are in {tmp_path / 'out.h5'}"
+    )
     assert out["run"]["status"] == f"failed: {FailingSimulation.message}"
     assert [s["tau"] for s in out["snapshots"]] == [1.0, 1.02]
     assert len(out["conservation"]["tau"]) == 2
     assert out["run"]["steps"] == 2 and out["run"]["particles"] == 441
+    failure = out["failure"]
+    assert failure["cause"] == "non_finite" and failure["particle"] == 7 and failure["tau"] == 1.03
+    assert failure["tau_last_good"] == 1.02 and failure["step_last_good"] == 2
+    assert failure["fields"]["temperature"] == out["snapshots"][-1]["temperature"][7]
 
 
 def test_interrupt_marks_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

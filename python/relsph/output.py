@@ -36,6 +36,8 @@ __all__ = [
     "CONSERVATION_DATASETS",
     "CONSERVATION_STEPS_DATASETS",
     "RUN_ATTRIBUTES",
+    "FAILURE_ATTRIBUTES",
+    "FAILURE_DATASETS",
     "HISTORY_FIELDS",
     "HISTORY_ATTRIBUTES",
     "position_units",
@@ -177,6 +179,10 @@ HISTORY_ATTRIBUTES: dict[str, Entry] = {
 
 SNAPSHOT_ATTRIBUTES: dict[str, Entry] = {
     "tau": Entry("float", "fm/c", "time of the snapshot (proper time tau; Cartesian: t)"),
+    "last_good": Entry(
+        "int", "", "only on the snapshot a failed run wrote after the engine failed: 1, the last good "
+        "state the run kept (group `failure`)"
+    ),
 }
 
 CONSERVATION_DATASETS: dict[str, Entry] = {
@@ -281,6 +287,57 @@ FREEZEOUT_DATASETS: dict[str, Entry] = {
     "pressure": Entry("N", "GeV/fm^3", "pressure"),
     "shear_stress": Entry("N×10", "GeV/fm^3", "pi^{mu nu}, layout as in the snapshots (zero for ideal runs)"),
     "bulk_pressure": Entry("N", "GeV/fm^3", "bulk pressure Pi (zero for ideal runs)"),
+}
+
+FAILURE_ATTRIBUTES: dict[str, Entry] = {
+    "message": Entry("str", "", "the engine's one-line message (`relsph: engine: ...`)"),
+    "cause": Entry(
+        "str", "", "what failed: `non_positive_entropy`, `non_finite` (a NaN or infinite value), "
+        "`eos_inversion` (the EoS root finder), `time_step_collapsed` (adaptive step), `time_step_refused` "
+        "(a fixed time.dt beyond the stability bound) or `engine_error`"
+    ),
+    "particle": Entry(
+        "int", "", "input index of the particle the message names (for a time step: the one that sets the "
+        "limit; else the first with a non-finite field; -1: none)"
+    ),
+    "tau": Entry("float", "fm/c", "time of the failure (as the message names it)"),
+    "step": Entry("int", "", "the time step that failed (its number after it was taken)"),
+    "tau_last_good": Entry(
+        "float", "fm/c", "time of the last good state (the snapshot with attribute `last_good`, or an earlier "
+        "snapshot when no state was kept after it)"
+    ),
+    "step_last_good": Entry("int", "", "time-step number of the last good state"),
+    "limiter": Entry(
+        "str", "", "time-step failures: the limit the message names (`cfl`, `relaxation`, `deformation`, "
+        "`dt_max`); else the limiter of the adaptive step in the last good state"
+    ),
+    "largest_term": Entry(
+        "str", "", "the largest of inverse_reynolds_shear, inverse_reynolds_bulk, knudsen_shear, "
+        "knudsen_bulk at the particle (after the failure where finite, else in the last good state; empty "
+        "for ideal runs)"
+    ),
+    "largest_term_value": Entry("float", "1", "its value"),
+}
+
+FAILURE_DATASETS: dict[str, Entry] = {
+    "fields/<field>": Entry(
+        "as one snapshot row", "as the snapshot", "every snapshot field of the particle in the last good state"
+    ),
+    "failed_fields/<field>": Entry(
+        "as one snapshot row", "as the snapshot",
+        "the particle's fields in the engine's state after the failed step (may be non-finite or unphysical)",
+    ),
+    "neighbours/index": Entry(
+        "M", "1", "input indices of the particles inside the particle's kernel support (2h; h_eta on eta_s) "
+        "in the last good state, nearest first"
+    ),
+    "neighbours/q": Entry("M", "1", "their scaled distance \\|dx/h\\| (h_eta on eta_s), < 2"),
+    "neighbours/kernel": Entry("M", "fm^-k", "the kernel W(dx) of each"),
+    "neighbours/<field>": Entry("M×…", "as the snapshot", "every snapshot field of the neighbours, last good state"),
+    "step_limits": Entry(
+        "group", "attributes", "`Simulation.step_limits()` of the last good state: length [fm], signal_speed, "
+        "relaxation_time [fm/c], deformation_rate [1/fm], the particle of each, adaptive_dt [fm/c], limiter"
+    ),
 }
 
 RUN_ATTRIBUTES: dict[str, Entry] = {
@@ -527,10 +584,14 @@ class OutputWriter:
 
     # ---------------------------------------------------------------- writing
 
-    def write_snapshot(self, tau: float, data: Mapping[str, Any]) -> str:
-        """Write ``snapshots/NNNN`` (next index) with every array of ``data``; returns its name."""
+    def write_snapshot(self, tau: float, data: Mapping[str, Any], last_good: bool = False) -> str:
+        """Write ``snapshots/NNNN`` (next index) with every array of ``data``; returns its name.
+        ``last_good``: the last good state of a failed run (attribute ``last_good`` = 1)."""
         name = f"{self.n_snapshots:04d}"
-        self._write_particles(self._snapshots.create_group(name), tau, data)
+        group = self._snapshots.create_group(name)
+        self._write_particles(group, tau, data)
+        if last_good:
+            group.attrs["last_good"] = 1
         self.n_snapshots += 1
         self._file.flush()
         return name
@@ -636,6 +697,25 @@ class OutputWriter:
             ds.attrs["units"] = entry.units if entry is not None else "unknown"
         self._file.flush()
 
+    def write_failure(self, report: Any) -> None:
+        """Write (or replace) the ``failure`` group from a :class:`relsph.failure.FailureReport`."""
+        if "failure" in self._file:
+            del self._file["failure"]
+        g = self._file.create_group("failure")
+        for key, value in report.attributes().items():
+            g.attrs[key] = value
+        for name, rows in (("fields", report.fields), ("failed_fields", report.failed_fields),
+                           ("neighbours", report.neighbours)):  # fmt: skip
+            sub = g.create_group(name)
+            for key, value in rows.items():
+                ds = sub.create_dataset(key, data=np.asarray(value))
+                if key in SNAPSHOT_DATASETS:
+                    ds.attrs["units"] = units_for(key, self.dimension, self.coordinates)
+        limits = g.create_group("step_limits")
+        for key, value in report.limits.items():
+            limits.attrs[key] = value
+        self._file.flush()
+
     def set_run(self, **attrs: Any) -> None:
         """Set attributes of the ``run`` group (particles, steps, ..., status)."""
         for key, value in attrs.items():
@@ -715,6 +795,8 @@ def read_output(path: str | Path) -> dict[str, Any]:
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
             snap: dict[str, Any] = {"name": name, "tau": float(g.attrs["tau"])}
+            if "last_good" in g.attrs:
+                snap["last_good"] = int(g.attrs["last_good"])
             for key, ds in g.items():
                 snap[key] = ds[()]
                 snap_units[key] = str(_attr(ds.attrs.get("units", "")))
@@ -731,6 +813,13 @@ def read_output(path: str | Path) -> dict[str, Any]:
         steps = f["conservation"].get("steps")
         out["conservation_steps"] = {key: ds[()] for key, ds in steps.items()} if steps is not None else {}
         out["run"] = {k: _attr(v) for k, v in f["run"].attrs.items()}
+        if "failure" in f:
+            g = f["failure"]
+            failure: dict[str, Any] = {k: _attr(v) for k, v in g.attrs.items()}
+            for name in ("fields", "failed_fields", "neighbours"):
+                failure[name] = {k: ds[()] for k, ds in g[name].items()} if name in g else {}
+            failure["step_limits"] = {k: _attr(v) for k, v in g["step_limits"].attrs.items()} if "step_limits" in g else {}
+            out["failure"] = failure
         out["units"] = {"snapshots": snap_units, "conservation": cons_units}
     return out
 
@@ -766,5 +855,8 @@ def formats_tables_markdown() -> str:
         _table("`freezeout` datasets (attribute `units` on each)", FREEZEOUT_DATASETS, "dataset"),
         _table("`sources` datasets (runs with jets; attribute `units` on each; one row per jet and record)",
                SOURCES_DATASETS, "dataset"),
+        _table("`failure` attributes (runs the engine stopped with an error; relsph.failure)",
+               FAILURE_ATTRIBUTES, "attribute"),
+        _table("`failure` datasets and groups", FAILURE_DATASETS, "dataset"),
     ]
     return "\n\n".join(parts) + "\n"

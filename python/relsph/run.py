@@ -16,7 +16,8 @@ import numpy as np
 
 from relsph.config import RunConfig
 from relsph.errors import one_line
-from relsph.output import OutputError, OutputLock, OutputWriter, check_output_path
+from relsph.failure import BEFORE_THE_STEP, FailureReport, LastGood, first_non_finite, classify, failure_report
+from relsph.output import OutputError, OutputLock, OutputWriter, check_output_path, position_columns
 
 log = logging.getLogger(__name__)
 
@@ -700,10 +701,13 @@ def _run_locked(
 
     freezeout_on = cfg.freezeout.criterion != "off"
     frozen_at_start: list[int] = []
+    last_good = LastGood()  # the state an engine failure falls back to (relsph.failure)
 
     def record() -> None:
         nonlocal snapshot
+        start = time.perf_counter()
         snapshot = {k: np.asarray(v) for k, v in sim.snapshot().items()}
+        cost = time.perf_counter() - start
         if freezeout_on and not frozen_at_start and "frozen" in snapshot:
             frozen_at_start.append(int(np.count_nonzero(snapshot["frozen"])))
             if frozen_at_start[0] == particles:
@@ -729,6 +733,7 @@ def _run_locked(
         row = _conservation_row(sim)
         writer.append_conservation(row)
         rows.append(row)
+        last_good.keep(sim, snapshot, row, cost=cost)
 
     history_every = cfg.output.history_every
     history_steps: list[int] = []
@@ -758,6 +763,44 @@ def _run_locked(
             attrs.update(frozen=int(sim.frozen), isolated=int(sim.isolated), frozen_out=bool(sim.finished))
         writer.set_run(**attrs)
 
+    def write_failure(message: str) -> Optional[FailureReport]:
+        """After an engine failure: the last good state as a snapshot (unless it is one already)
+        and the ``failure`` group. None when there is no good state to report from."""
+        if not last_good.snapshot:
+            return None
+        try:
+            failed = {k: np.asarray(v) for k, v in sim.snapshot().items()}
+        except Exception:  # the failed state cannot be read back: report without it
+            failed = {}
+        if classify(message) in BEFORE_THE_STEP and failed and first_non_finite(failed) < 0:
+            if last_good.step != int(sim.steps):
+                last_good.keep(sim, failed, _conservation_row(sim), written=False)
+        settings = make_settings(cfg, core)
+        report = failure_report(
+            message, last_good, failed, float(sim.tau), int(sim.steps), float(settings.h),
+            float(settings.h_eta), position_columns(cfg.dimension, cfg.coordinates), cfg.coordinates,
+        )  # fmt: skip
+        if not last_good.written:
+            writer.write_snapshot(last_good.tau, last_good.snapshot, last_good=True)
+            writer.append_conservation(last_good.conservation)
+            rows.append(last_good.conservation)
+        writer.write_failure(report)
+        log.info(
+            "failure: %s of particle %d at tau = %.6g fm/c; last good state tau = %.6g fm/c (step %d), "
+            "%d copies kept in %.3f s", report.cause, report.particle, report.tau, last_good.tau,
+            last_good.step, last_good.copies, last_good.copy_seconds,
+        )  # fmt: skip
+        return report
+
+    def failure_message(message: str, report: Optional[FailureReport]) -> str:
+        text = " ".join(message.split())
+        if report is None:
+            return text
+        return (
+            f"{text.rstrip('.')}; the last good state ({tname} = {report.tau_last_good:.6g} fm/c, step "
+            f"{report.step_last_good}) and a failure report (group failure) are in {out_path}"
+        )
+
     def finished() -> bool:  # the engine stopped because every particle froze out
         return cfg.freezeout.stop_when_frozen and bool(sim.finished)
 
@@ -775,12 +818,15 @@ def _run_locked(
             chunk = 1
             for target in times:
                 while sim.tau < target and not finished():
+                    if last_good.due(int(sim.steps)):
+                        last_good.keep(sim)
                     w0, c0 = time.perf_counter(), time.process_time()
                     ask = chunk
                     if history_every is not None:  # stop on every N-th step
                         ask = min(chunk, history_every - int(sim.steps) % history_every)
                     done = int(sim.advance(target, ask))
                     dw = time.perf_counter() - w0
+                    last_good.advanced(dw)
                     wall += dw
                     cpu += time.process_time() - c0
                     signals.check()
@@ -815,7 +861,12 @@ def _run_locked(
             record_history(snapshot)  # the last step (the final snapshot was taken at it)
         except core.EngineError as exc:
             status = f"failed: {' '.join(str(exc).split())}"
-            raise RunError(str(exc)) from None
+            try:
+                report = write_failure(str(exc))
+            except (OutputError, OSError) as write_exc:  # the run's own message matters more
+                log.warning("relsph: output: the failure report was not written: %s", write_exc)
+                report = None
+            raise RunError(failure_message(str(exc), report)) from None
         except RunError as exc:
             status = f"failed: {exc}"
             raise
@@ -864,6 +915,10 @@ def _run_locked(
     log.info(
         "run %s: %d steps, final tau = %.6g fm/c, %.3f s wall, %d snapshots, %d surface elements",
         status, int(sim.steps), float(sim.tau), wall, writer.n_snapshots, surface_elements,
+    )  # fmt: skip
+    log.info(
+        "last good state: %d copies between snapshots in %.3f s (%.2f %% of the wall time)",
+        last_good.copies, last_good.copy_seconds, 100.0 * last_good.copy_seconds / wall if wall > 0 else 0.0,
     )  # fmt: skip
     causality: dict[str, int] = {}
     if viscous and "causality" in snapshot:
