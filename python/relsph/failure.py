@@ -161,7 +161,7 @@ def kernel_neighbours(
     tree on the positions scaled by h (h_eta on an eta_s axis) finds those within 2, and the
     engine's kernel (``_core.kernel_value``, > 0) confirms them. Returns (indices, q, W) sorted by
     the scaled distance q."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
     from relsph import _core
 
@@ -260,10 +260,10 @@ def failure_report(
             arr = np.asarray(value)
             if arr.ndim >= 1 and len(arr) == n:
                 neighbours[key] = arr[idx]
-    term, value = _largest_term(failed_fields, fields)
+    term, term_value = _largest_term(failed_fields, fields)
     return FailureReport(
         message=text, cause=cause, particle=particle, tau=tau, step=step,
         tau_last_good=last.tau, step_last_good=last.step, limiter=_limiter(text, cause, last.limits),
-        largest_term=term, largest_term_value=value, fields=fields, failed_fields=failed_fields,
+        largest_term=term, largest_term_value=term_value, fields=fields, failed_fields=failed_fields,
         neighbours=neighbours, limits=last.limits,
     )  # fmt: skip

@@ -572,10 +572,13 @@ def preflight(cfg: RunConfig, particles: Optional[int] = None) -> tuple[dict[str
     facts: dict[str, Any] = {"particles": particles if particles is not None else resources.lattice_particles(cfg)}
     warnings: list[str] = []
     cores = _cores()
-    if cfg.threads is not None and cores and int(cfg.threads) > cores:
+    threads = _thread_count(cfg)
+    if cores and threads > cores:
+        source = f"threads = {cfg.threads}" if cfg.threads is not None else f"OMP_NUM_THREADS = {threads} (threads = null)"
+        advice = "threads = null" if cfg.threads is not None else f"OMP_NUM_THREADS unset or at most {cores}"
         warnings.append(_warning(
-            f"threads = {cfg.threads} is more than the {cores} CPU cores this process may use: the "
-            "threads share cores and the run is slower than with threads = null"
+            f"{source} is more than the {cores} CPU cores this process may use: the "
+            f"threads share cores and the run is slower than with {advice}"
         ))  # fmt: skip
     n = facts["particles"]
     if n is None:
