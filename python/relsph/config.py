@@ -201,6 +201,13 @@ class FileIC(_ICBase):
     path: str = Field(..., min_length=1, description="path of the profile file")
     field: Optional[Literal["energy_density", "entropy_density"]] = None
     energy_cutoff: float = Field(1e-4, ge=0, description="cells below are dropped (field units)")
+    free_streaming: Optional["FreeStreamingConfig"] = Field(
+        None, description="(2+1)D Milne: free-stream the energy_density grid (dE/deta d^2x at tau = 0+) to tau_fs; null = off"
+    )
+
+    @model_validator(mode="after")
+    def _free_streaming(self) -> "FileIC":
+        return _match_free_streaming(self)
 
 
 class BufferConfig(_Section):
@@ -249,24 +256,35 @@ class TrentoIC(_ExternalIC):
 
     @model_validator(mode="after")
     def _free_streaming(self) -> "TrentoIC":
-        fs = self.free_streaming
-        if fs is None:
-            return self
-        if self.interpretation != "energy_density":
+        if self.free_streaming is not None and self.interpretation != "energy_density":
             raise _Problem(
                 "initial_conditions.free_streaming needs initial_conditions.interpretation "
                 "energy_density (the normalised grid is dE/deta d^2x at tau = 0+, GeV/fm^2), got "
                 f"{self.interpretation}"
             )
-        if "tau0" not in self.model_fields_set:
-            self.tau0 = fs.tau_fs
-        elif not math.isclose(self.tau0, fs.tau_fs, rel_tol=1e-12, abs_tol=0.0):
-            raise _Problem(
-                f"initial_conditions.free_streaming.tau_fs ({_num(fs.tau_fs)}) must equal "
-                f"initial_conditions.tau0 ({_num(self.tau0)}): hydro starts where free streaming "
-                "ends (leave tau0 out)"
-            )
-        return self
+        return _match_free_streaming(self)
+
+
+def _match_free_streaming(ic: Any) -> Any:
+    """Free streaming ends where hydro starts: tau0 = free_streaming.tau_fs (tau0 left out:
+    set to it); a field other than energy_density cannot be free-streamed."""
+    fs = ic.free_streaming
+    if fs is None:
+        return ic
+    if getattr(ic, "field", None) == "entropy_density":
+        raise _Problem(
+            "initial_conditions.free_streaming needs initial_conditions.field energy_density (the grid "
+            "is dE/deta d^2x at tau = 0+, GeV/fm^2), got entropy_density"
+        )
+    if "tau0" not in ic.model_fields_set:
+        ic.tau0 = fs.tau_fs
+    elif not math.isclose(ic.tau0, fs.tau_fs, rel_tol=1e-12, abs_tol=0.0):
+        raise _Problem(
+            f"initial_conditions.free_streaming.tau_fs ({_num(fs.tau_fs)}) must equal "
+            f"initial_conditions.tau0 ({_num(ic.tau0)}): hydro starts where free streaming "
+            "ends (leave tau0 out)"
+        )
+    return ic
 
 
 class CcakeIC(_ExternalIC):
@@ -277,10 +295,17 @@ class CcakeIC(_ExternalIC):
     field: Literal["energy_density", "entropy_density"] = "energy_density"
     energy_cutoff: float = Field(1e-4, ge=0, description="cells below are dropped (field units)")
     buffer: BufferConfig = Field(default_factory=BufferConfig)
+    free_streaming: Optional[FreeStreamingConfig] = Field(
+        None, description="ICCING files, (2+1)D: free-stream e (dE/deta d^2x at tau = 0+) to tau_fs; null = off"
+    )
 
     @classmethod
     def requirement(cls) -> tuple[Optional[int], Optional[str]]:
         return None, "milne"
+
+    @model_validator(mode="after")
+    def _free_streaming(self) -> "CcakeIC":
+        return _match_free_streaming(self)
 
 
 class Grid3dIC(_ExternalIC):
@@ -975,6 +1000,8 @@ class RunConfig(_Section):
     def provides_viscous_initial_state(self) -> bool:
         """The initial conditions carry their own shear stress (viscous Gubser flow)."""
         ic = self.initial_conditions
+        if getattr(ic, "free_streaming", None) is not None:  # Landau matching gives pi and Pi
+            return True
         if isinstance(ic, _ExternalIC):  # known once the file is inspected (_resolve_external)
             return ic._viscous_data is not False
         return isinstance(ic, GubserIC) and bool(ic.viscous)

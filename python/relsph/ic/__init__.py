@@ -44,6 +44,10 @@ def build_initial_conditions(cfg: Any) -> InitialState:
     coordinates = str(cfg.coordinates)
     geo = geometry(dimension, coordinates)
 
+    if kind == "file" and getattr(ic, "free_streaming", None) is not None:
+        from .external import free_streamed_grid
+
+        return free_streamed_grid(cfg)
     if kind == "file":
         return grid.from_file(
             ic.path,

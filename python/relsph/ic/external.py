@@ -11,7 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from .cells import BufferSpec, ExternalInitialState
+import numpy as np
+
+from .cells import BufferSpec, CellData, ExternalInitialState, cells_to_particles
 from .state import InitialConditionError
 
 __all__ = ["EXTERNAL_TYPES", "FileFacts", "buffer_spec", "file_path", "inspect", "build"]
@@ -75,7 +77,8 @@ def inspect(ic: Any, dimension: int, coordinates: str) -> FileFacts:
             from .cells import file_error
 
             raise file_error(path, f"header: deta must be > 0 for a (3+1)D run, got {f.step[2]:g}")
-        return FileFacts(max(f.step[0], f.step[1]), eta, f.format == "ccake")
+        streamed = getattr(ic, "free_streaming", None) is not None
+        return FileFacts(max(f.step[0], f.step[1]), eta, f.format == "ccake" or streamed)
     from .grid import read_grid
 
     grid = read_grid(path, 3, "milne", ic.field, viscous=True)
@@ -117,9 +120,55 @@ def build(cfg: Any) -> ExternalInitialState:
             **_free_streaming_arguments(cfg),
         )
     if kind == "ccake":
-        from .ccake import from_ccake
+        from .ccake import ccake_cells, from_ccake, read_ccake
 
-        return from_ccake(file_path(ic), dimension, float(ic.tau0), str(ic.field), cutoff, buffer)
+        streaming = _free_streaming_arguments(cfg)
+        if not streaming:
+            return from_ccake(file_path(ic), dimension, float(ic.tau0), str(ic.field), cutoff, buffer)
+        f = read_ccake(file_path(ic))
+        if f.format != "iccing" or dimension != 2:
+            raise InitialConditionError(
+                f"relsph: initial_conditions.free_streaming: {f.source}: free streaming applies to ICCING "
+                "files, (2+1)D transverse grids of e at tau = 0+; a CCAKE file is a hydro state at tau0 "
+                "(u, pi, Pi given): leave free_streaming out"
+            )
+        from .free_streaming import free_stream_lattice
+
+        cells = ccake_cells(f, dimension, float(ic.tau0), str(ic.field))
+        return cells_to_particles(free_stream_lattice(cells, **streaming), cutoff, buffer)
     from .grid3d import from_grid3d
 
     return from_grid3d(file_path(ic), ic.field, cutoff, buffer)
+
+
+def free_streamed_grid(cfg: Any) -> ExternalInitialState:
+    """``type: file`` with ``free_streaming``: the (2+1)D Milne grid's energy_density, read as
+    dE/(deta d^2x) at tau = 0+ [GeV/fm^2], free-streamed to tau_fs and Landau-matched
+    (:func:`relsph.ic.free_streaming.free_stream_lattice`), then one particle per cell above
+    ``energy_cutoff``."""
+    from .free_streaming import free_stream_lattice
+    from .grid import read_grid
+
+    ic = cfg.initial_conditions
+    path = str(ic.path)
+    if int(cfg.dimension) != 2 or str(cfg.coordinates) != "milne":
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {path}: free streaming needs a (2+1)D Milne run "
+            f"(boost-invariant transverse grid), the run is dimension {cfg.dimension} {cfg.coordinates}"
+        )
+    grid = read_grid(path, 2, "milne", ic.field)
+    nx, ny = grid.values.shape
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    cells = CellData(
+        source=path,
+        axes=("x", "y"),
+        origin=np.array([float(grid.axes[0][0]), float(grid.axes[1][0])]),
+        spacing=np.asarray(grid.spacing, dtype=np.float64),
+        index=np.stack([ix.ravel(), iy.ravel()], axis=1),
+        field=grid.field,
+        values=np.asarray(grid.values, dtype=np.float64).ravel(),
+        u=np.stack([np.asarray(v, dtype=np.float64).ravel() for v in grid.velocities], axis=1),
+    )
+    return cells_to_particles(
+        free_stream_lattice(cells, **_free_streaming_arguments(cfg)), float(ic.energy_cutoff), BufferSpec()
+    )

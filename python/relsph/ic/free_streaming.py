@@ -18,6 +18,7 @@ The closed form for a Gaussian profile is in docs/initial_conditions.md ("Free s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -26,7 +27,7 @@ import numpy as np
 from .cells import SHEAR_COLUMNS
 from .state import FloatArray, InitialConditionError
 
-__all__ = ["FreeStreamed", "free_stream", "equilibrium_pressure"]
+__all__ = ["FreeStreamed", "free_stream", "free_stream_lattice", "equilibrium_pressure"]
 
 #: Columns of the engine's N x 10 shear-stress layout, by (mu, nu) of the (tau, x, y) block.
 _COLUMN = {name: i for i, name in enumerate(SHEAR_COLUMNS)}
@@ -129,3 +130,68 @@ def free_stream(
     bulk = np.where(empty, 0.0, bulk)
     u = np.where(empty[..., None], 0.0, umu[..., 1:3])
     return FreeStreamed(float(tau_fs), e, u, shear, bulk, np.asarray(fs.Tuv(), dtype=np.float64))
+
+
+def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArray], FloatArray]) -> Any:
+    """Free-stream the cells of any (x, y) lattice file (``type: file`` grids, ICCING files), values
+    = dE/(deta d^2x) at tau = 0+ [GeV/fm^2], to ``tau_fs`` and Landau-match them. The freestream
+    package works on a square grid centred on x = y = 0, so the cells are placed on the smallest
+    such grid of the file's step that holds them and every cell within tau_fs + 2 steps of them
+    (no energy streams off it); the result is a :class:`relsph.ic.cells.CellData` over that whole
+    grid (the energy cutoff then drops the cells the energy did not reach). A lattice with
+    different x and y steps, or whose cell centres are not on such a centred grid, is a one-line
+    error naming the file."""
+    from .cells import CellData, file_error
+
+    source = cells.source
+    if tuple(cells.axes) != ("x", "y"):
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: free streaming is (2+1)D (x, y "
+            f"grids); this grid has axes {', '.join(cells.axes)}"
+        )
+    if cells.field != "energy_density":
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: needs the energy density (dE/deta d^2x "
+            f"at tau = 0+), the file gives {cells.field}"
+        )
+    step = float(cells.spacing[0])
+    if not np.isclose(float(cells.spacing[1]), step, rtol=1e-9, atol=0.0):
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: needs equal x and y steps (square "
+            f"cells), got {step:g} and {float(cells.spacing[1]):g} fm"
+        )
+    if np.any(np.asarray(cells.u) != 0.0):
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: the grid has a flow velocity; free "
+            "streaming starts from a profile at rest at tau = 0+"
+        )
+    # cell centres in units of the step: all integers or all half-integers for a centred grid
+    centres = np.asarray(cells.origin, dtype=np.float64)[None, :] / step + np.asarray(cells.index, dtype=np.float64)
+    frac = np.round(2.0 * centres[0]) / 2.0 % 1.0  # 0 or 0.5
+    if not (np.allclose(centres, np.round(centres - frac) + frac, rtol=0.0, atol=1e-6)):
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: the cell centres (first at x = "
+            f"{cells.origin[0]:g}, y = {cells.origin[1]:g} fm, step {step:g} fm) are not on a square grid "
+            "centred on x = y = 0, which free streaming needs"
+        )
+    margin = math.ceil(tau_fs / step) + 2
+    reach = float(np.max(np.abs(centres))) + margin  # half-width in steps, minus half a cell
+    n = int(round(2.0 * reach + 1.0))
+    k = np.round(centres + reach).astype(np.int64)  # (ix, iy) on the centred grid
+    profile = np.zeros((n, n))
+    profile[k[:, 1], k[:, 0]] = np.asarray(cells.values, dtype=np.float64)
+    fs = free_stream(profile, 0.5 * n * step, tau_fs, pressure, source)
+    iy, ix = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    iy, ix = iy.ravel(), ix.ravel()
+    return CellData(
+        source=source,
+        axes=("x", "y"),
+        origin=np.array([-reach * step, -reach * step]),
+        spacing=np.array([step, step]),
+        index=np.stack([ix, iy], axis=1),
+        field="energy_density",
+        values=fs.energy_density[iy, ix],
+        u=fs.u[iy, ix],
+        shear_stress=fs.shear_stress[iy, ix],
+        bulk_pressure=fs.bulk_pressure[iy, ix],
+    )
