@@ -4,14 +4,15 @@
 #   relsph generate --events 1 --seed 7 --centrality 0-5 --calibration 60 --generator grid_step=0.3 --out input/trento_event.h5
 # (event 24 of seed 7: b = 2.33 fm, npart = 385, mult = 160.1; 60 calibration events fix the 0-5 %
 # cut; 300 select the same event) then: relsph run input/trento_event.yaml
-# normalisation 29.8 GeV/fm^2 per unit of T_R makes the initial dS/deta = 13832 = 15215 / 1.1
-# (docs/initial_conditions.md, "Calibration": dN_ch/deta = 1943 with S/N_ch = 7.83, allowing
-# 10 % viscous entropy production).
-# Measured (relsph run, OMP_NUM_THREADS=2, a shared 2-core machine, 2026-12-17; docs/performance.md):
+# normalisation 24.36 GeV/fm^2 per unit of T_R makes the initial dS/deta = 11795 = 15215 / 1.29
+# (docs/initial_conditions.md, "Calibration": dN_ch/deta = 1943 with S/N_ch = 7.83 and the 29 %
+# viscous entropy production measured below; relsph.analysis.calibration.energy_normalisation).
+# Measured at the earlier normalisation 29.8 (initial dS/deta 13790; relsph run, OMP_NUM_THREADS=2,
+# a shared 2-core machine, 2026-12-17; docs/performance.md):
 #   2689 particles, 657 steps, every particle frozen out at tau = 10.50 fm/c, status ok,
 #   CPU 145 s (wall 322 s under load), energy + longitudinal work -> +5.0e-5, no regulator action,
-#   entropy dS/deta 13790 -> 17785 (+29.0 %: dN_ch/deta ~ 17785 / 7.83 = 2271; for 1943 use
-#   normalisation ~ 24.2, from S ~ normalisation^(3/4), not run), surface 2132 elements of which
+#   entropy dS/deta 13790 -> 17785 (+29.0 %: dN_ch/deta ~ 17785 / 7.83 = 2271, hence the
+#   calibrated 24.36 above; the run at 24.36 is not repeated here), surface 2132 elements of which
 #   1349 (63 %) isolated, hottest element T = 0.215 GeV (43 % above the threshold; 53 % of the
 #   elements are > 3 % above it): the dilute-edge targets of the engine are not met yet.
 dimension: 2
@@ -20,7 +21,7 @@ initial_conditions:
   type: trento
   path: trento_event.h5
   grid_spacing: 0.3              # fm (the generator's grid_step)
-  normalisation: 29.8            # dE/deta d^2x at tau = 0+ = 29.8 * T_R  [GeV/fm^2]
+  normalisation: 24.36           # dE/deta d^2x at tau = 0+ = 24.36 * T_R  [GeV/fm^2]
   interpretation: energy_density
   energy_cutoff: 0.001           # GeV/fm^3, on the free-streamed energy density
   free_streaming: {tau_fs: 0.6}  # fm/c; the hydro starts from the Landau-matched e, u, pi, Pi

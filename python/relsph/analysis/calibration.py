@@ -38,6 +38,8 @@ __all__ = [
     "CalibrationError",
     "Normalisation",
     "event_entropy",
+    "initial_entropy",
+    "energy_normalisation",
     "trento_normalisation",
 ]
 
@@ -141,3 +143,54 @@ def trento_normalisation(
         entropy_per_charged=float(entropy_per_charged),
         entropy_increase=float(entropy_increase),
     )
+
+
+def initial_entropy(cfg: Any) -> float:
+    """dS/deta at tau0 of a run configuration (a :class:`relsph.config.RunConfig`): the total
+    entropy of the engine's initial state (``Simulation.conservation()['entropy']``, per unit eta_s
+    in (2+1)D Milne), after the initial conditions are built -- free streaming and Landau
+    matching included -- and the EoS is applied. No time step is taken."""
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+
+    state = build_initial_conditions(cfg)
+    sim = make_engine(cfg)
+    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values,
+                   **initialise_arguments(cfg, state))  # fmt: skip
+    return float(np.asarray(sim.conservation()["entropy"]))
+
+
+def energy_normalisation(
+    cfg: Any,
+    target_dNch_deta: float = ALICE_PBPB_5020_0_5,
+    entropy_per_charged: float = ENTROPY_PER_CHARGED,
+    entropy_increase: float = 0.0,
+    rtol: float = 1e-5,
+) -> tuple[float, float]:
+    """``initial_conditions.normalisation`` of a TRENTo run with ``interpretation:
+    energy_density`` (e.g. free-streamed) for which its event's initial dS/deta is
+    ``target * entropy_per_charged / (1 + entropy_increase)``. dS/deta is not linear in an energy
+    normalisation (s ~ e^(3/4) for a conformal fluid, the lattice EoS differs), so the initial
+    entropy is evaluated by :func:`initial_entropy` and the secant method on log S(log N) finds it
+    (starting from the configuration's own normalisation). Returns (normalisation, dS/deta there)."""
+    if str(getattr(cfg.initial_conditions, "type", "")) != "trento":
+        raise CalibrationError("energy_normalisation needs a run with initial_conditions.type trento")
+    if not (math.isfinite(entropy_increase) and entropy_increase > -1.0):
+        raise CalibrationError(f"entropy_increase must be > -1, got {entropy_increase!r}")
+    target = float(target_dNch_deta) * float(entropy_per_charged) / (1.0 + float(entropy_increase))
+
+    def log_s(log_n: float) -> float:
+        trial = cfg.model_copy(deep=True)
+        trial.initial_conditions.normalisation = math.exp(log_n)
+        return math.log(initial_entropy(trial))
+
+    x0 = math.log(float(cfg.initial_conditions.normalisation))
+    y0 = log_s(x0)
+    x1 = x0 + (math.log(target) - y0) / 0.75  # the conformal slope d log S / d log N = 3/4
+    for _ in range(20):
+        y1 = log_s(x1)
+        if abs(y1 - math.log(target)) < rtol:
+            return math.exp(x1), math.exp(y1)
+        slope = (y1 - y0) / (x1 - x0) if x1 != x0 else 0.75
+        x0, y0, x1 = x1, y1, x1 + (math.log(target) - y1) / slope
+    raise CalibrationError("energy_normalisation: the secant search did not converge in 20 steps")
