@@ -247,7 +247,8 @@ def test_white_noise_navier_stokes_start_collapses_the_step(tmp_path: Path) -> N
         run_config(grid_run(white_noise(tmp_path, 1, 1.0), 3.0, hydro), tmp_path / "ns.h5")
     assert re.match(
         r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.15\d* fm/c, set by the "
-        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\)\) [0-9.e+-]+ 1/fm of particle \d+\)$",
+        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\)\) [0-9.e+-]+ 1/fm of particle \d+\); the last good state \(tau = 1\.15\d* fm/c, step \d+\) and a failure report "
+        r"\(group failure\) are in .*ns\.h5$",
         one_line(err.value),
     ), str(err.value)
 

@@ -251,5 +251,6 @@ def test_diffusion_on_conformal_diagonal_at_zero_mu(tmp_path: Path) -> None:
     assert code == 1
     assert stderr.strip() == (
         "relsph: engine: charge diffusion: singular EoS Hessian d(s, n)/d(T, mu) for particle 0 at "
-        "tau = 0.4 fm/c (T = 0.19 GeV)"
+        "tau = 0.4 fm/c (T = 0.19 GeV); the last good state (tau = 0.4 fm/c, step 0) and a failure "
+        f"report (group failure) are in {tmp_path / 'out.h5'}"
     )
