@@ -181,8 +181,8 @@ def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArra
     profile = np.zeros((n, n))
     profile[k[:, 1], k[:, 0]] = np.asarray(cells.values, dtype=np.float64)
     fs = free_stream(profile, 0.5 * n * step, tau_fs, pressure, source)
-    iy, ix = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    iy, ix = iy.ravel(), ix.ravel()
+    rows, cols = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    iy, ix = rows.ravel(), cols.ravel()
     return CellData(
         source=source,
         axes=("x", "y"),
