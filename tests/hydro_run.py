@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shlex
 from dataclasses import dataclass
 from pathlib import Path
@@ -9,6 +10,14 @@ from typing import Any
 
 import h5py
 import numpy as np
+
+
+def cli_env(**extra: str) -> dict[str, str]:
+    """The environment of a CLI subprocess, read when the subprocess starts, so that it carries the
+    session's cache and temporary folders (conftest.py sets them after the test modules are
+    imported: an environment copied at import would send the subprocess's files to the home
+    directory); one OpenMP thread; ``extra`` on top."""
+    return {**os.environ, "OMP_NUM_THREADS": "1", **extra}
 
 
 @dataclass

@@ -19,7 +19,8 @@ import yaml
 from relsph import _core
 from relsph.failure import LastGood, classify, kernel_neighbours
 from relsph.output import read_output
-from test_reliability import ENV, one_line_error, tiny
+from hydro_run import cli_env
+from test_reliability import one_line_error, tiny
 from test_stress import VISCOUS, trento_event, trento_run
 
 
@@ -28,7 +29,7 @@ def run_cli(cfg: dict[str, Any], tmp_path: Path, name: str) -> tuple[str, dict[s
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     proc = subprocess.run(
         [sys.executable, "-m", "relsph", "run", str(path), "-o", f"{name}.h5"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120, env=ENV,
+        cwd=tmp_path, capture_output=True, text=True, timeout=120, env=cli_env(),
     )  # fmt: skip
     line = one_line_error(proc, 1, "relsph: engine: ", f"group failure) are in {name}.h5")
     return line, read_output(tmp_path / f"{name}.h5")
@@ -69,27 +70,35 @@ def test_non_positive_entropy_on_a_lumpy_navier_stokes_start(tmp_path: Path) -> 
     np.testing.assert_allclose(nb["q"], np.linalg.norm(first["position"][nb["index"]] - first["position"][5], axis=1) / h)
 
 
-def test_collapsed_time_step_keeps_the_state_before_the_refused_step(tmp_path: Path) -> None:
-    """The same event with a buffer of cutoff-density particles, eta/s = 0.2 from pi = 0: after two
-    steps (tau = 0.7 fm/c) the deformation limit of particle 538 collapses the step to ~1e-14
-    fm/c. The engine refuses before changing the state, so the state it holds is the start of the
-    refused step (step 3): written as the last good snapshot, with its conservation row."""
+def test_failure_after_steps_keeps_the_state_before_the_failing_step(tmp_path: Path) -> None:
+    """The same event with a buffer of cutoff-density particles, eta/s = 0.2 from pi = 0: near
+    tau = 0.7 fm/c the buffer's Knudsen numbers reach ~1e8 and the run ends in a collapse of the
+    adaptive step (deformation limit) or in a non-positive entropy, whichever comes first; which,
+    and at which step, depends on round-off in libm and so on the machine (a Xeon: collapse after
+    2 steps; an AMD EPYC: non-positive entropy after 3130 steps). Either way the last good state
+    is the start of the failing step: written as the last snapshot, with its conservation row,
+    and the report's fields are that snapshot's."""
     line, out = run_cli(trento_run(trento_event(tmp_path), 1.0, VISCOUS, buffer=True), tmp_path, "buffer")
-    assert "adaptive time step collapsed to" in line and "set by the deformation limit" in line
     f = out["failure"]
-    assert (f["cause"], f["limiter"], f["particle"], f["step"], f["step_last_good"]) == (
-        "time_step_collapsed", "deformation", 538, 3, 2
-    )
-    assert f"particle {f['particle']})" in line
+    assert f["cause"] in {"time_step_collapsed", "non_positive_entropy"}, line
+    assert f["step_last_good"] == f["step"] - 1 >= 1
+    assert f"particle {f['particle']}" in line
+    assert f"the last good state (tau = {f['tau_last_good']:.6g} fm/c, step {f['step_last_good']})" in line
     last = out["snapshots"][-1]
     assert last.get("last_good") == 1 and last["tau"] == f["tau_last_good"]
-    assert f["tau_last_good"] == pytest.approx(0.7, abs=1e-5)
+    assert f["tau_last_good"] == pytest.approx(0.7, abs=1e-3)
     assert len(out["snapshots"]) == len(out["conservation"]["tau"]) == 2
     assert out["conservation"]["tau"][-1] == last["tau"]
-    # the refused step did not change the state: the report's fields are the snapshot's
-    assert f["failed_fields"]["temperature"] == f["fields"]["temperature"] == last["temperature"][538]
-    assert f["step_limits"]["deformation_particle"] == 538 and f["step_limits"]["limiter"] == "deformation"
-    assert f["largest_term"] == "knudsen_shear" and f["largest_term_value"] > 1e10
+    assert f["fields"]["temperature"] == last["temperature"][f["particle"]]
+    assert f["step_limits"]["limiter"] == "deformation" and f["step_limits"]["deformation_rate"] > 1e5
+    if f["cause"] == "time_step_collapsed":
+        assert "adaptive time step collapsed to" in line and "set by the deformation limit" in line
+        # the refused step did not change the state
+        assert f["failed_fields"]["temperature"] == f["fields"]["temperature"]
+        assert f["largest_term"] == "knudsen_shear" and f["largest_term_value"] > 1e10
+    else:
+        assert f["failed_fields"]["entropy_density"] <= 0 < f["fields"]["entropy_density"]
+        assert f["largest_term"].startswith(("inverse_reynolds", "knudsen")) and f["largest_term_value"] > 1e6
 
 
 def test_refused_fixed_dt(tmp_path: Path) -> None:
@@ -158,3 +167,4 @@ def test_last_good_copies_stay_within_the_budget() -> None:
     keeper.keep(sim)
     assert not keeper.written and keeper.copies == 1 and keeper.tau == 1.5 and keeper.step == 1
     assert keeper.snapshot["temperature"][0] == 1.5 and keeper.since == 0.0
+

@@ -15,16 +15,14 @@ import h5py
 import pytest
 import yaml
 
+from hydro_run import cli_env
 from relsph.config import config_from_dict
 from relsph.output import OutputError, OutputLock, OutputWriter, read_output
-from relsph.run import RunError, run_simulation
-
-ENV = {**os.environ, "OMP_NUM_THREADS": "1"}
-
+from relsph.run import RunError, _cores, run_simulation
 
 def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=120, env=ENV
+        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=120, env=cli_env()
     )
 
 
@@ -139,7 +137,7 @@ def test_two_concurrent_cli_runs(tmp_path: Path) -> None:
     data["initial_conditions"]["extent"] = 2.0  # ~30 s of work: still running when the second comes
     write_yaml(tmp_path / "c.yaml", data)
     first = subprocess.Popen(
-        [sys.executable, "-m", "relsph", "run", "c.yaml", "-q"], cwd=tmp_path, env=ENV,
+        [sys.executable, "-m", "relsph", "run", "c.yaml", "-q"], cwd=tmp_path, env=cli_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
@@ -211,7 +209,7 @@ def test_signals_end_the_run_the_same_way(tmp_path: Path, signum: int, code: int
     data["output"]["times"] = [1.01, 1.02, 3.0]
     write_yaml(tmp_path / "c.yaml", data)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "relsph", "run", "c.yaml"], cwd=tmp_path, env=ENV,
+        [sys.executable, "-m", "relsph", "run", "c.yaml"], cwd=tmp_path, env=cli_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     deadline = time.monotonic() + 60
@@ -284,7 +282,7 @@ def test_freezeout_threshold_nobody_crosses(tmp_path: Path) -> None:
 
 
 def test_threads_above_cores_warns(tmp_path: Path) -> None:
-    cores = len(os.sched_getaffinity(0))
+    cores = _cores()  # what the warning counts (also where sched_getaffinity is missing)
     data = tiny(str(tmp_path / "t.h5"))
     data["threads"] = cores + 1
     seen: list[str] = []
@@ -319,7 +317,7 @@ def test_huge_particle_count_is_refused_before_allocating(tmp_path: Path) -> Non
     assert time.monotonic() - start < 20  # refused at once (was an _ArrayMemoryError after 39 s)
     assert list(tmp_path.iterdir()) == [tmp_path / "c.yaml"]
     # an explicit limit (a batch job's) counts too
-    env = {**ENV, "RELSPH_MEMORY_LIMIT": "100000"}
+    env = cli_env(RELSPH_MEMORY_LIMIT="100000")
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml", "--set", "initial_conditions.spacing=0.01"],
                           cwd=tmp_path, capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
     assert proc.returncode == 2 and "40401 particles need about" in proc.stderr and "100 kB" in proc.stderr

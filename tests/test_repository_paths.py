@@ -62,3 +62,40 @@ def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
         assert proc.returncode == 0, (args, proc.stderr)
     assert not (tmp_path / "no-home").exists()
     assert {p.name for p in work.iterdir()} == {"c.yaml", "tiny.h5", "p.png"}
+
+
+# An environment copied when a test module is imported misses what conftest.py sets later (the
+# session's cache and temporary folders); a literal env={...} drops them too. Either sends a CLI
+# subprocess's cache to the home directory of whoever runs the suite.
+ENV_AT_IMPORT = re.compile(r"^\w+\s*(?::[^=]+)?=\s*(?:dict\()?\{?\s*\*\*os\.environ|^\w+\s*=\s*os\.environ\.copy\(\)")
+LITERAL_ENV = re.compile(r"\benv\s*=\s*\{")
+
+
+def test_pattern_finds_environments_copied_too_early() -> None:
+    assert ENV_AT_IMPORT.search('ENV = {**os.environ, "OMP_NUM_THREADS": "1"}')
+    assert ENV_AT_IMPORT.search("ENV = os.environ.copy()")
+    assert not ENV_AT_IMPORT.search('    env = {**os.environ, "A": "1"}')  # inside a function: at call time
+    assert LITERAL_ENV.search('subprocess.run(args, env={"PATH": "/usr/bin"})')
+    assert not LITERAL_ENV.search("subprocess.run(args, env=cli_env())")
+
+
+def test_subprocess_environments_are_read_at_call_time() -> None:
+    found = []
+    for p in sorted((ROOT / "tests").rglob("*.py")):
+        if p.name == Path(__file__).name:
+            continue
+        for n, line in enumerate(p.read_text().splitlines(), 1):
+            if ENV_AT_IMPORT.search(line) or LITERAL_ENV.search(line):
+                found.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not found, "use hydro_run.cli_env() for a subprocess's environment:\n" + "\n".join(found)
+
+
+def test_cli_environment_carries_the_session_folders() -> None:
+    import os
+
+    from hydro_run import cli_env
+
+    env = cli_env(EXTRA="1")
+    for var in ("RELSPH_CACHE_DIR", "TMPDIR", "MPLCONFIGDIR", "XDG_CACHE_HOME"):
+        assert env[var] == os.environ[var] and Path(env[var]).is_dir()
+    assert env["OMP_NUM_THREADS"] == "1" and env["EXTRA"] == "1"

@@ -1,8 +1,8 @@
 """Source terms: jets depositing energy, momentum and charge into the fluid
 (docs/physics.md §2, §8; docs/sources.md).
 
-- the engine's own module is checked by the standalone C++ program cpp/tests/test_sources.cpp
-  (compiled and run here);
+- the engine's own module is checked by the C++ unit test cpp/tests/test_sources.cpp
+  (built and run by tests/test_cpp_units.py);
 - bookkeeping through the whole engine: what the jets lose is what the fluid receives (to
   round-off, every snapshot), and the fluid's energy change (source on minus off) equals the
   deposit to 1e-3, converging at the integrator's order, in a static medium (Cartesian) and in
@@ -15,8 +15,6 @@ Measured numbers are quoted next to each bound.
 from __future__ import annotations
 
 import math
-import shutil
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -27,29 +25,7 @@ import pytest
 from relsph import _core
 from relsph.config import ConfigError, config_from_dict
 
-ROOT = Path(__file__).resolve().parents[1]
 HBARC = 0.1973269804
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("openmp", [True, False], ids=["openmp", "serial"])
-def test_standalone_source_module(tmp_path: Path, openmp: bool) -> None:
-    """cpp/tests/test_sources.cpp: weights sum to 1 (1e-14), totals = loss (1e-12), loss rate,
-    deposition directions, slab factor, switches, deposit windows, validation messages; also
-    compiled without OpenMP (the serial engine of cpp/include/relsph/parallel.hpp)."""
-    cxx = shutil.which("g++") or shutil.which("c++")
-    if cxx is None:
-        pytest.skip("no C++ compiler")
-    exe = tmp_path / "test_sources"
-    eigen = "/usr/include/eigen3"  # Debian's libeigen3-dev (the Makefile installs it)
-    threads = ["-fopenmp"] if openmp else ["-Wno-unknown-pragmas"]
-    subprocess.run(
-        [cxx, "-std=c++17", "-O1", *threads, f"-I{ROOT / 'cpp/include'}", f"-I{eigen}",
-         str(ROOT / "cpp/tests/test_sources.cpp"), str(ROOT / "cpp/src/sources.cpp"), "-o", str(exe)],
-        check=True, capture_output=True, text=True,
-    )
-    result = subprocess.run([str(exe), str(tmp_path)], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
 
 
 # ------------------------------------------------------------------------------------------

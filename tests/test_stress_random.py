@@ -23,6 +23,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from hydro_run import cli_env
 from relsph.cli import main
 
 # RELSPH_HYPOTHESIS_EXAMPLES overrides it for a longer local search (not derandomized away: the
@@ -207,9 +208,8 @@ def test_random_configurations_end_cleanly(tmp_path_factory: pytest.TempPathFact
 
 
 def relsph_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
     return subprocess.run([sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=120, env=env)  # fmt: skip
+                          timeout=120, env=cli_env())  # fmt: skip
 
 
 def test_combination_not_built_is_a_config_error(tmp_path: Path) -> None:

@@ -4,7 +4,6 @@ OMP_NUM_THREADS, and ``relsph check`` on a file-based initial state."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,8 +14,9 @@ import yaml
 
 from relsph.config import config_from_dict
 from relsph.output import read_output
-from relsph.run import format_summary, run_simulation
-from test_reliability import ENV, tiny
+from relsph.run import _cores, format_summary, run_simulation
+from hydro_run import cli_env
+from test_reliability import tiny
 from test_stress import VISCOUS, trento_event, trento_run
 
 
@@ -53,7 +53,7 @@ def test_viscous_summary_says_what_the_counts_mean_and_where(tmp_path: Path) -> 
 
 
 def test_omp_num_threads_above_the_cores_warns(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    cores = len(os.sched_getaffinity(0))
+    cores = _cores()  # what the warning counts (also where sched_getaffinity is missing)
     data = tiny(str(tmp_path / "t.h5"))
     data["threads"] = None
     monkeypatch.setenv("OMP_NUM_THREADS", str(cores + 2))
@@ -87,7 +87,7 @@ def test_check_counts_the_particles_of_a_file(tmp_path: Path) -> None:
     }  # fmt: skip
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(data))
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=60, env=ENV)  # fmt: skip
+                          capture_output=True, text=True, timeout=60, env=cli_env())  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     n = int(np.count_nonzero(e > 1e-3))
     assert n == 177  # cells inside the disc of radius 1.5 fm (pi 1.5^2 / 0.2^2 = 177)

@@ -1,6 +1,6 @@
-// Standalone tests of the source-term module (include/relsph/sources.hpp).
-//   g++ -std=c++17 -O2 -fopenmp -I cpp/include -I/usr/include/eigen3 cpp/tests/test_sources.cpp
-//       cpp/src/sources.cpp -o test_sources && ./test_sources SCRATCH_DIR
+// Unit tests of the source-term module (include/relsph/sources.hpp), built by cpp/tests/CMakeLists.txt:
+//   cmake -S cpp/tests -B build/cpp-tests && cmake --build build/cpp-tests && ctest --test-dir build/cpp-tests
+// (tests/test_cpp_units.py does this in pytest's temporary folder).
 // Prints one line per check; exit status = number of failed checks (0: all passed).
 #include "relsph/parallel.hpp"
 

@@ -1,0 +1,58 @@
+"""The engine's C++ unit tests (cpp/tests/*.cpp, one CMake project, cpp/tests/CMakeLists.txt):
+configured in pytest's temporary folder, so that Eigen and OpenMP are found by CMake as the
+engine's own build finds them (no include path of one machine), built once with and once
+without OpenMP, and run by ctest, each with a scratch folder of its own in the build folder."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+UNITS = ROOT / "cpp" / "tests"
+
+
+def _run(args: list[str], cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    proc = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, f"{' '.join(args)}:\n{proc.stdout[-4000:]}\n{proc.stderr[-3000:]}"
+    return proc
+
+
+@pytest.fixture(scope="module")
+def cpp_build(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, str, Path]:
+    cmake, ctest = shutil.which("cmake"), shutil.which("ctest")
+    if cmake is None or ctest is None:
+        pytest.skip("no cmake/ctest on PATH (the Makefile installs Debian's cmake)")
+    build = tmp_path_factory.mktemp("cpp-units")
+    # -O1: these programs check values, not speed; it halves their build time.
+    _run([cmake, "-S", str(UNITS), "-B", str(build), "-DCMAKE_BUILD_TYPE=", "-DCMAKE_CXX_FLAGS=-O1"])
+    return cmake, ctest, build
+
+
+def unit_tests() -> list[str]:
+    return sorted(p.stem for p in UNITS.glob("*.cpp"))
+
+
+def test_every_unit_test_is_built() -> None:
+    """A new cpp/tests/NAME.cpp runs only if the CMake project lists it."""
+    listed = re.findall(r"^relsph_unit_test\((\w+)", (UNITS / "CMakeLists.txt").read_text(), re.M)
+    assert unit_tests() and sorted(listed) == unit_tests()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["openmp", "serial"])
+@pytest.mark.parametrize("name", unit_tests())
+def test_cpp_unit(cpp_build: tuple[str, str, Path], name: str, variant: str) -> None:
+    """test_sources: weights sum to 1 (1e-14), totals = loss (1e-12), loss rate, deposition
+    directions, slab factor, switches, deposit windows, validation messages."""
+    cmake, ctest, build = cpp_build
+    target = f"{name}_{variant}"
+    _run([cmake, "--build", str(build), "--target", target])
+    proc = _run([ctest, "-R", f"^{target}$", "--verbose"], cwd=build)
+    assert "100% tests passed" in proc.stdout and "out of 1\n" in proc.stdout, proc.stdout  # wording differs by version
+    assert "OK: 0 failure(s)" in proc.stdout, proc.stdout  # the program's own summary
+    assert (build / "scratch" / target).is_dir()
