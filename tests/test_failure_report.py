@@ -168,3 +168,67 @@ def test_last_good_copies_stay_within_the_budget() -> None:
     assert not keeper.written and keeper.copies == 1 and keeper.tau == 1.5 and keeper.step == 1
     assert keeper.snapshot["temperature"][0] == 1.5 and keeper.since == 0.0
 
+
+def test_last_good_state_is_the_start_of_the_failing_step(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Engine copies (Simulation.save_state) between snapshots are replayed to the start of the
+    failing step: a run whose engine fails in step 10 (a wrapper raises the engine's error there)
+    reports step 9 as the last good state, bit for bit the state of an undisturbed engine after
+    nine steps, although the last copy was taken several steps earlier."""
+    import relsph.run as rr
+    from relsph.config import config_from_dict
+    from relsph.failure import LastGood as RealLastGood
+
+    real = rr._core_module()
+
+    class Failing:
+        def __init__(self, *args: Any) -> None:
+            self._s = real.Simulation(*args)
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(self._s, name)
+
+        def advance(self, tau: float, n: int) -> int:
+            if self._s.steps + n > 9:  # steps 1..9 succeed, step 10 fails
+                done = self._s.advance(tau, 9 - self._s.steps)
+                raise real.EngineError("relsph: engine: non-positive entropy of particle 3 at tau = 1.5 fm/c "
+                                       f"after step {self._s.steps + 1} (after {done} steps)")
+            return self._s.advance(tau, n)
+
+    class Shim:
+        def __getattr__(self, name: str) -> Any:
+            return Failing if name == "Simulation" else getattr(real, name)
+
+    copies: list[int] = []
+
+    class Keeper(RealLastGood):
+        def keep_engine(self, sim: Any) -> None:
+            if int(sim.steps) == 3:  # one copy, six steps before the failure (chunks of 1, 2, 4, ...)
+                super().keep_engine(sim)
+                copies.append(self.engine_step)
+
+        def due(self, step: int) -> bool:
+            return True
+
+    monkeypatch.setattr(rr, "_core_module", lambda: Shim())
+    monkeypatch.setattr(rr, "LastGood", Keeper)
+    cfg = config_from_dict({**tiny(), "time": {"tau_end": 1.2, "dt": 0.01},
+                            "output": {"times": [1.2], "file": "f.h5", "progress": "off"}})
+    with pytest.raises(rr.RunError, match=r"last good state \(tau = [0-9.]+ fm/c, step 9\)"):
+        rr.run_simulation(cfg, output=tmp_path / "f.h5", progress=False)
+    assert copies == [3]
+    out = read_output(tmp_path / "f.h5")
+    assert out["failure"]["step_last_good"] == 9
+    last = out["snapshots"][-1]
+    assert last.get("last_good") == 1
+
+    reference = rr.make_engine(cfg, real)
+    from relsph.ic import build_initial_conditions
+
+    state = build_initial_conditions(cfg)
+    reference.initialise(state.position, state.u, state.cell_volume, state.field, state.values)
+    target = (cfg.output.times or [cfg.time.tau_end])[0]
+    for _ in range(9):
+        reference.advance(target, 1)
+    assert last["tau"] == reference.tau == out["failure"]["tau_last_good"]
+    for key, value in reference.snapshot().items():
+        np.testing.assert_array_equal(last[key], value, err_msg=key)

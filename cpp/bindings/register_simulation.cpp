@@ -354,6 +354,22 @@ void register_simulation(py::module_& m) {
                              "True once the run ended because every particle froze out (stop_when_frozen).")
       .def_property_readonly("dimension", [](const PySimulation& s) { return s.impl->dimension(); })
       .def_property_readonly("coordinates", [](const PySimulation& s) { return s.impl->coordinates(); })
+      .def(
+          "save_state", [](const PySimulation& self) { return PySimulation{self.impl->clone()}; },
+          "A copy of the whole event state (a Simulation of its own, holding as much memory as this one): "
+          "restore_state(copy) continues bit for bit from that point. The copy may also be advanced itself.")
+      .def(
+          "restore_state", [](PySimulation& self, const PySimulation& saved) { self.impl->restore(*saved.impl); },
+          py::arg("saved"), "Back to the state of saved, a save_state() of this simulation (EngineError otherwise).")
+      .def(
+          "state_bytes", [](const PySimulation& self) { return py::bytes(self.impl->save_state()); },
+          "The whole event state as bytes, for a checkpoint file (native: for this build and machine type).")
+      .def(
+          "load_state_bytes",
+          [](PySimulation& self, const py::bytes& data) { self.impl->load_state(std::string(data)); },
+          py::arg("data"),
+          "Continue from state_bytes() of a run with the same settings, EoS and sources (call set_sources first, "
+          "not initialise); bit for bit as that run would have continued. EngineError for another kind of run.")
       .def("step_limits",
            [](const PySimulation& self) {
              const relsph::StepLimits l = self.impl->step_limits();

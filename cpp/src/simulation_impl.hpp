@@ -18,6 +18,8 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <tuple>
+#include <type_traits>
 
 #include "relsph/causality.hpp"
 #include "relsph/coordinates.hpp"
@@ -30,6 +32,7 @@
 #include "relsph/kernel.hpp"
 #include "relsph/neighbours.hpp"
 #include "relsph/transport.hpp"
+#include "relsph/state_archive.hpp"
 #include "relsph/units.hpp"
 #include "relsph/viscous.hpp"
 
@@ -2418,6 +2421,31 @@ class Simulation final : public SimulationBase {
   }
 
  public:
+  std::unique_ptr<SimulationBase> clone() const override { return std::make_unique<Simulation>(*this); }
+
+  void restore(const SimulationBase& saved) override {
+    const auto* state = dynamic_cast<const Simulation*>(&saved);
+    if (state == nullptr) throw Error("restore: the saved state is of another kind of simulation");
+    if (state != this) *this = *state;
+    coordinate_velocity_ = nullptr;  // pointed into the other object's rates buffer
+  }
+
+  std::string save_state() const override {
+    StateWriter w;
+    auto& self = const_cast<Simulation&>(*this);  // serialize() lists the members once, for both directions
+    self.serialize_header(w);
+    self.serialize_state(w);
+    return w.bytes();
+  }
+
+  void load_state(const std::string& bytes) override {
+    StateReader r(bytes.data(), bytes.size());
+    serialize_header(r);
+    serialize_state(r);
+    if (!r.done()) throw Error("checkpoint: the saved state has trailing bytes (corrupt, or another build)");
+    coordinate_velocity_ = nullptr;
+  }
+
   StepLimits step_limits() const override {
     require_initialised();
     StepLimits lim = limit_values();
@@ -2488,6 +2516,42 @@ class Simulation final : public SimulationBase {
     throw Error(std::string("non-finite ") + what + " of particle " + std::to_string(user_index(a)) + " at tau = " +
                 format_number(tau_) + " fm/c after step " + std::to_string(steps_) +
                 " (dt = " + format_number(last_dt_) + " fm/c)");
+  }
+
+  /// The combination and size a saved state belongs to: checked on load (a state of another
+  /// run or build is an Error, not a silently wrong event).
+  template <class Archive>
+  void serialize_header(Archive& a) {
+    std::uint64_t magic = 0x7273706853544154ULL;  // "rsphSTAT"
+    std::int32_t version = 1, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
+    std::int64_t n = particles_.size();
+    std::int32_t sources = sources_ ? sources_->jet_count() + 1 : 0;
+    const auto expected = std::make_tuple(magic, version, dimension, milne, viscous, charged, sources);
+    a.io(magic), a.io(version), a.io(dimension), a.io(milne), a.io(viscous), a.io(charged), a.io(sources);
+    if (Archive::reading && std::make_tuple(magic, version, dimension, milne, viscous, charged, sources) != expected)
+      throw Error("checkpoint: the saved state is of another kind of run (dimension, coordinates, viscosity, "
+                  "charges or sources differ) or not a relsph state");
+    a.io(n);
+    if (Archive::reading && initialised_ && n != particles_.size())
+      throw Error("checkpoint: the saved state has " + std::to_string(n) + " particles, this run " +
+                  std::to_string(particles_.size()));
+  }
+
+  /// Every member that changes during a run (the rest comes from the settings, the EoS and
+  /// set_sources; scratch buffers are rebuilt by the next evaluation). A new state member must be
+  /// listed here: tests/test_checkpoint.py resumes each feature and compares bit for bit.
+  template <class Archive>
+  void serialize_state(Archive& a) {
+    a.io(particles_), a.io(neighbours_), a.io(particle_id_);
+    a.io(tau_), a.io(last_dt_), a.io(steps_), a.io(step_start_), a.io(timings_), a.io(initialised_);
+    a.io(source_dP_), a.io(source_dN_);
+    if (sources_) sources_->serialize_history(a);
+    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
+    a.io(regulated_), a.io(regulator_pending_), a.io(regulator_energy_), a.io(revival_energy_), a.io(revivals_);
+    a.io(revival_rates_), a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
+    a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
+    a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
+    a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
   }
 
   Settings settings_;

@@ -690,6 +690,10 @@ class Simulation:
         """
         Set the initial state. position, u: (N, D); cell_volume, values: (N,); field: temperature [GeV], energy_density [GeV/fm^3] or entropy_density [1/fm^3]. Viscous runs: shear_stress (N, 10) and bulk_pressure (N,) in GeV/fm^3 (output layout), or navier_stokes=True for pi = 2 eta sigma, Pi = -zeta theta. Charges: charges (N, 3), columns B, S, Q, holding charge_field chemical_potential [GeV] (with field temperature) or charge_density [1/fm^3, rest frame] (with energy_density or entropy_density).
         """
+    def load_state_bytes(self, data: bytes) -> None:
+        """
+        Continue from state_bytes() of a run with the same settings, EoS and sources (call set_sources first, not initialise); bit for bit as that run would have continued. EngineError for another kind of run.
+        """
     def memory(self) -> list[tuple[str, float]]:
         """
         Bytes held by the engine per array: ("group.array", bytes) pairs (benchmarks/memory.py).
@@ -702,6 +706,14 @@ class Simulation:
         """
         The input index of each particle in engine storage order (the order of Simulation.view); the identity unless sph.sort_particles is on. Snapshots are always in input order.
         """
+    def restore_state(self, saved: Simulation) -> None:
+        """
+        Back to the state of saved, a save_state() of this simulation (EngineError otherwise).
+        """
+    def save_state(self) -> Simulation:
+        """
+        A copy of the whole event state (a Simulation of its own, holding as much memory as this one): restore_state(copy) continues bit for bit from that point. The copy may also be advanced itself.
+        """
     def set_sources(self, jets: list[typing.Any], deposits: list[typing.Any] = []) -> None:
         """
         Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy [GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition jet_velocity|fluid_velocity) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.
@@ -713,6 +725,10 @@ class Simulation:
     def source_history(self) -> dict[typing.Any, typing.Any]:
         """
         Jet records (one per jet at the start of every step): jet index, tau [fm/c], position (x, y [fm], eta or z), energy [GeV], entropy_density [1/fm^3] and temperature [GeV] at the jet, energy_loss_rate dE/dl [GeV/fm], active (0/1).
+        """
+    def state_bytes(self) -> bytes:
+        """
+        The whole event state as bytes, for a checkpoint file (native: for this build and machine type).
         """
     def step_limits(self) -> dict[typing.Any, typing.Any]:
         """

@@ -68,6 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="log records shown on stderr (default warning) and written to --log-file (default info)",
     )  # fmt: skip
     run.add_argument("--log-file", metavar="FILE", help="write this run's log records to FILE (replaced)")
+    run.add_argument(
+        "--resume", action="store_true",
+        help="continue from the checkpoint of output.checkpoint_every (OUTPUT.checkpoint.h5), bit for bit",
+    )  # fmt: skip
 
     check = sub.add_parser(
         "check", help="validate a configuration and print it resolved (every default filled in)"
@@ -440,7 +444,7 @@ def _run_or_check(args: argparse.Namespace) -> int:
             return EXIT_OK
         result = run_simulation(
             cfg, output=args.output, progress=False if args.quiet else None,
-            force=args.force, config_path=args.config,
+            force=args.force, config_path=args.config, resume=args.resume,
         )  # fmt: skip
     except (ConfigError, InitialConditionError, OutputError) as exc:
         return _fail(exc, EXIT_INPUT)

@@ -399,6 +399,12 @@ class OutputConfig(_Section):
         description="store the hydro history (history/NNNN: position, u, e, P, T, s, pi, Pi) every N-th "
         "time step, and at the first and last; null = none (docs/formats.md, docs/analysis.md)",
     )
+    checkpoint_every: Optional[int] = Field(
+        None,
+        ge=1,
+        description="write a checkpoint (OUTPUT.checkpoint.h5, atomically) every N-th time step, for "
+        "'relsph run --resume'; null = none",
+    )
 
     @field_validator("progress", mode="before")
     @classmethod

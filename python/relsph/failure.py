@@ -2,15 +2,17 @@
 entropy, a non-finite value, a failed EoS inversion, a collapsed or refused time step).
 
 The engine raises after the failing step has changed its state (``Simulation.snapshot()`` then
-holds the failed values) and has no way to step back. So the run loop keeps the *last good state*
-itself (:class:`LastGood`): every snapshot it writes, and between snapshots a copy of
-``Simulation.snapshot()`` / ``conservation()`` / ``step_limits()`` taken between two engine calls,
-no more often than the measured cost of a copy allows within :data:`COPY_BUDGET` of the run's
-wall time. After a failure the run writes that state as a snapshot (attribute ``last_good``) and
-the ``failure`` group (:func:`failure_report`; layout in docs/formats.md): the particle the
-engine names, tau, its fields before and after the failure, the fields of its neighbours within
-the kernel support 2h (found here with a k-d tree on the positions of the last good state), the
-limiter of the time step and the largest inverse Reynolds / Knudsen number at the particle.
+holds the failed values). So the run loop keeps the *last good state* itself (:class:`LastGood`):
+every snapshot it writes, and between snapshots a copy of the whole engine state
+(``Simulation.save_state``) taken between two engine calls, no more often than the measured cost
+of a copy allows within :data:`COPY_BUDGET` of the run's wall time. After a failure that copy is
+advanced step by step to the start of the failing step (:meth:`LastGood.replay`; the engine is
+deterministic for a given thread count), so the last good state is exactly the state before the
+failing step. The run writes it as a snapshot (attribute ``last_good``) and the ``failure``
+group (:func:`failure_report`; layout in docs/formats.md): the particle the engine names, tau,
+its fields before and after the failure, the fields of its neighbours within the kernel support
+2h (found here with a k-d tree on the positions of the last good state), the limiter of the time
+step and the largest inverse Reynolds / Knudsen number at the particle.
 """
 
 from __future__ import annotations
@@ -86,6 +88,9 @@ class LastGood:
     #: copies taken between snapshots, and the seconds they took
     copies: int = 0
     copy_seconds: float = 0.0
+    #: a copy of the whole engine state (Simulation.save_state) newer than the kept one, and its step
+    engine: Any = None
+    engine_step: int = -1
 
     def keep(
         self, sim: Any, snapshot: Optional[dict[str, np.ndarray]] = None,
@@ -113,6 +118,41 @@ class LastGood:
         elif cost is not None:
             self.cost = max(self.cost, float(cost))
         self.since = 0.0
+
+    def keep_engine(self, sim: Any) -> None:
+        """Keep a copy of the engine's whole state (cheaper than :meth:`keep`'s output copies);
+        :meth:`replay` turns it into the last good state after a failure."""
+        start = time.perf_counter()
+        self.engine = sim.save_state()
+        self.engine_step = int(sim.steps)
+        spent = time.perf_counter() - start
+        self.copies += 1
+        self.copy_seconds += spent
+        self.cost = spent
+        self.since = 0.0
+
+    def replay(self, sim: Any, target: float, engine_error: type[BaseException]) -> bool:
+        """After a failure of ``sim`` (stepping towards ``target``): advance the engine copy to
+        the start of the failing step and keep that state. False when there is no newer copy
+        than the kept state, or the replay does not reach the failed run's step."""
+        if self.engine is None or self.engine_step <= self.step:
+            return False
+        replay, failed_steps = self.engine, int(sim.steps)
+        try:
+            while int(replay.steps) < failed_steps - 1:
+                if int(replay.advance(target, 1)) != 1:
+                    return False
+            candidate = replay.save_state()
+            if int(replay.steps) < failed_steps:
+                try:  # the failed run counted the failing step when the state check after it failed
+                    replay.advance(target, 1)
+                except engine_error:
+                    replay = candidate
+        except engine_error:
+            return False
+        self.keep(replay, written=False)
+        self.engine = None
+        return True
 
     def advanced(self, seconds: float) -> None:
         """The engine ran ``seconds`` since the last copy."""

@@ -557,6 +557,7 @@ class OutputWriter:
         coordinates: str,
         force: bool = False,
         lock: OutputLock | None = None,
+        resume_from: bytes | None = None,
     ) -> None:
         self.path = check_output_path(path, force=force)
         self.dimension = int(dimension)
@@ -564,10 +565,17 @@ class OutputWriter:
         self._lock = lock if lock is not None else OutputLock(self.path)
         self.tmp_path = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
         try:
-            self._file = h5py.File(self.tmp_path, "w")
+            if resume_from is not None:  # a checkpoint's copy of the file so far (relsph.checkpoint)
+                self.tmp_path.write_bytes(resume_from)
+                self._file = h5py.File(self.tmp_path, "r+")
+            else:
+                self._file = h5py.File(self.tmp_path, "w")
         except OSError as exc:
             self._lock.release()
             raise OutputError(f"cannot create {self.tmp_path}: {_one_line(exc)}") from None
+        if resume_from is not None:
+            self._resume()
+            return
         f = self._file
         f.attrs["relsph_version"] = str(version)
         f.attrs["config"] = str(config_yaml)
@@ -581,6 +589,18 @@ class OutputWriter:
         self.n_conservation = 0
         self.set_run(status="running", particles=0, steps=0, wall_seconds=0.0, cpu_seconds=0.0, threads=0)
         f.flush()
+
+    def _resume(self) -> None:
+        f = self._file
+        self._snapshots, self._conservation, self._run = f["snapshots"], f["conservation"], f["run"]
+        self.n_snapshots = len(self._snapshots)
+        self.n_history = len(f["history"]) if "history" in f else 0
+        self.n_conservation = max((ds.shape[0] for ds in self._conservation.values()), default=0)
+
+    def contents(self) -> bytes:
+        """The file as written so far (flushed), e.g. for a checkpoint."""
+        self._file.flush()
+        return self.tmp_path.read_bytes()
 
     # ---------------------------------------------------------------- writing
 

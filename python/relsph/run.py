@@ -14,6 +14,10 @@ from typing import Any, Callable, Optional, TextIO
 
 import numpy as np
 
+from relsph.checkpoint import (
+    CheckpointError, checkpoint_path, config_hash, read_checkpoint, remove_checkpoint, remove_stale_temporaries,
+    write_checkpoint,
+)
 from relsph.config import RunConfig
 from relsph.errors import one_line
 from relsph.failure import BEFORE_THE_STEP, FailureReport, LastGood, first_non_finite, classify, failure_report
@@ -434,6 +438,7 @@ def run_simulation(
     force: bool = False,
     config_path: str | Path | None = None,
     warn: Callable[[str], None] | None = None,
+    resume: bool = False,
 ) -> RunResult:
     """Run the event described by ``cfg``, writing the HDF5 file ``output`` (default
     ``cfg.output.file``). ``progress`` forces the progress bar on/off (None: ``output.progress``).
@@ -452,6 +457,9 @@ def run_simulation(
 
     Warnings (one line each, ``relsph: warning: ...``; :func:`preflight` and the checks at the end)
     go to ``warn`` (default: stderr) and into ``RunResult.warnings`` and ``run.warnings``.
+
+    ``resume``: continue from the checkpoint of ``output.checkpoint_every`` (relsph.checkpoint)
+    instead of the initial state; the run ends bit for bit as the uninterrupted one would.
     """
     core = _core_module()
     out_path = check_output_path(
@@ -459,7 +467,7 @@ def run_simulation(
     )
     lock = OutputLock(out_path)  # refuse a second run on this name before anything is written
     try:
-        return _run_locked(cfg, core, out_path, lock, progress, force, warn)
+        return _run_locked(cfg, core, out_path, lock, progress, force, warn, resume)
     finally:
         lock.release()
 
@@ -553,7 +561,7 @@ def _cores() -> int:
 
 def _run_locked(
     cfg: RunConfig, core: Any, out_path: Path, lock: OutputLock, progress: bool | None, force: bool,
-    warn: Callable[[str], None] | None,
+    warn: Callable[[str], None] | None, resume: bool = False,
 ) -> RunResult:  # fmt: skip
     emit = warn if warn is not None else _stderr_warning
     warnings: list[str] = []
@@ -582,6 +590,20 @@ def _run_locked(
     except core.EngineError as exc:
         raise RunError(str(exc)) from None
 
+    checkpoint_every = cfg.output.checkpoint_every
+    ckpt_path = checkpoint_path(out_path)
+    cfg_sha = config_hash(cfg.resolved_yaml())
+    resumed: Optional[dict[str, Any]] = None
+    if resume:
+        try:
+            resumed = read_checkpoint(ckpt_path, cfg_sha)
+            sim.load_state_bytes(resumed["engine_state"])
+        except CheckpointError as exc:
+            raise RunError(str(exc)) from None
+        except core.EngineError as exc:
+            raise RunError(f"relsph: run: --resume: checkpoint {ckpt_path}: {str(exc).removeprefix('relsph: engine: ')}") from None
+        remove_stale_temporaries(out_path)
+
     threads = _thread_count(cfg)
     particles = int(sim.n_particles)
     tau0 = float(sim.tau)
@@ -607,6 +629,7 @@ def _run_locked(
         coordinates=cfg.coordinates,
         force=force,
         lock=lock,
+        resume_from=resumed["output"] if resumed is not None else None,
     )
     signals = _StopSignals()
 
@@ -618,6 +641,17 @@ def _run_locked(
     freezeout_on = cfg.freezeout.criterion != "off"
     frozen_at_start: list[int] = []
     last_good = LastGood()  # the state an engine failure falls back to (relsph.failure)
+    # an engine copy doubles the engine's memory: only where half the free memory holds it
+    from relsph.resources import available_memory
+
+    free = available_memory()
+    engine_copies = free is None or 2.0 * sum(b for _, b in sim.memory()) < free
+
+    def keep_between_snapshots() -> None:
+        if engine_copies:
+            last_good.keep_engine(sim)
+        else:
+            last_good.keep(sim)
 
     def record() -> None:
         nonlocal snapshot
@@ -653,6 +687,39 @@ def _run_locked(
 
     history_every = cfg.output.history_every
     history_steps: list[int] = []
+    current_target = [times[0]]  # the time the engine steps towards (a failure's replay needs it)
+    first_target = 0  # index into times of the target being worked on (a resumed run skips the earlier)
+    recorded_tau = math.nan
+    chunk = 1
+
+    def loop_state(target_index: int) -> dict[str, Any]:
+        """What the run loop has gathered so far, for a checkpoint (restored by a resume)."""
+        return {
+            "target_index": target_index, "recorded_tau": recorded_tau, "chunk": chunk, "wall": wall, "cpu": cpu,
+            "rows": [{k: np.asarray(v).tolist() for k, v in r.items()} for r in rows],
+            "maxima": maxima, "eos_rungs": eos_rungs, "frozen_at_start": frozen_at_start, "warnings": warnings,
+            "history_steps": history_steps,
+        }
+
+    def save_checkpoint(target_index: int) -> None:
+        start = time.perf_counter()
+        write_checkpoint(ckpt_path, engine_state=sim.state_bytes(), output=writer.contents(),
+                         loop=loop_state(target_index), config_sha256=cfg_sha, version=_version(core),
+                         step=int(sim.steps), tau=float(sim.tau))
+        log.info("checkpoint at step %d, tau = %.6g fm/c (%.3f s)", int(sim.steps), float(sim.tau),
+                 time.perf_counter() - start)
+
+    if resumed is not None:
+        state = resumed["loop"]
+        first_target, recorded_tau, chunk = int(state["target_index"]), float(state["recorded_tau"]), int(state["chunk"])
+        wall, cpu = float(state["wall"]), float(state["cpu"])
+        rows[:] = [{k: np.asarray(v, dtype=np.float64) for k, v in r.items()} for r in state["rows"]]
+        maxima.update(state["maxima"])
+        eos_rungs.update(state["eos_rungs"])
+        frozen_at_start[:] = state["frozen_at_start"]
+        warnings[:] = state["warnings"]
+        history_steps[:] = state["history_steps"]
+        log.info("resumed from %s at step %d, tau = %.6g fm/c", ckpt_path, int(sim.steps), float(sim.tau))
 
     def record_history(data: Optional[dict[str, np.ndarray]] = None) -> None:
         """history/NNNN of the current step (once per step; ``data``: a snapshot taken at it)."""
@@ -682,6 +749,7 @@ def _run_locked(
     def write_failure(message: str) -> Optional[FailureReport]:
         """After an engine failure: the last good state as a snapshot (unless it is one already)
         and the ``failure`` group. None when there is no good state to report from."""
+        last_good.replay(sim, current_target[0], core.EngineError)
         if not last_good.snapshot:
             return None
         try:
@@ -693,8 +761,8 @@ def _run_locked(
                 last_good.keep(sim, failed, _conservation_row(sim), written=False)
         settings = make_settings(cfg, core)
         report = failure_report(
-            message, last_good, failed, float(sim.tau), int(sim.steps), float(settings.h),
-            float(settings.h_eta), position_columns(cfg.dimension, cfg.coordinates), cfg.coordinates,
+            message, last_good, failed, float(sim.tau), int(sim.steps), float(settings.sph.h),
+            float(settings.sph.h_eta), position_columns(cfg.dimension, cfg.coordinates), cfg.coordinates,
         )  # fmt: skip
         if not last_good.written:
             writer.write_snapshot(last_good.tau, last_good.snapshot, last_good=True)
@@ -728,18 +796,24 @@ def _run_locked(
         try:
             signals.__enter__()
             run_attrs("running")
-            record()
-            record_history(snapshot)
-            recorded_tau = float(sim.tau)
-            chunk = 1
-            for target in times:
+            if resumed is None:
+                record()
+                record_history(snapshot)
+                recorded_tau = float(sim.tau)
+            else:  # an engine copy where it fits (snapshot() refreshes dead particles: skip_dead)
+                keep_between_snapshots()
+            for target_index, target in enumerate(times):
+                if target_index < first_target:
+                    continue
                 while sim.tau < target and not finished():
+                    current_target[0] = target
                     if last_good.due(int(sim.steps)):
-                        last_good.keep(sim)
+                        keep_between_snapshots()
                     w0, c0 = time.perf_counter(), time.process_time()
                     ask = chunk
-                    if history_every is not None:  # stop on every N-th step
-                        ask = min(chunk, history_every - int(sim.steps) % history_every)
+                    for every in (history_every, checkpoint_every):  # stop on every N-th step
+                        if every is not None:
+                            ask = min(ask, every - int(sim.steps) % every)
                     done = int(sim.advance(target, ask))
                     dw = time.perf_counter() - w0
                     last_good.advanced(dw)
@@ -763,6 +837,8 @@ def _run_locked(
                         bar.update(float(sim.tau), int(sim.steps), float(sim.last_dt))
                     if history_every is not None and int(sim.steps) % history_every == 0:
                         record_history()
+                    if checkpoint_every is not None and done > 0 and int(sim.steps) % checkpoint_every == 0:
+                        save_checkpoint(target_index)
                 if float(sim.tau) != recorded_tau:  # (a stop right after a snapshot has it already)
                     record()
                     recorded_tau = float(sim.tau)
@@ -827,6 +903,8 @@ def _run_locked(
             raise RunError(f"relsph: output: cannot write {out_path}: {exc}") from None
         finally:
             writer.close(publish=publish)
+            if checkpoint_every is not None and status != "interrupted":
+                remove_checkpoint(ckpt_path)  # an interrupted run keeps it for --resume
 
     log.info(
         "run %s: %d steps, final tau = %.6g fm/c, %.3f s wall, %d snapshots, %d surface elements",

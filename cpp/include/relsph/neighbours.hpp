@@ -48,6 +48,14 @@ class NeighbourList {
   /// Bytes of the CSR list alone (offsets and the filled indices).
   std::size_t list_bytes() const { return offsets_.capacity() * sizeof(Index) + indices_.size() * sizeof(Neighbour); }
 
+ /// The list and what decides its next rebuild, for checkpoints (state_archive.hpp); the
+  /// per-thread build buffers are scratch.
+  template <class Archive>
+  void serialize(Archive& a) {
+    a.io(D_), a.io(half_), a.io(n_), a.io(scale_), a.io(max_shift_), a.io(anchor_), a.io(offsets_), a.io(indices_);
+    a.io(cell_start_), a.io(cell_fill_), a.io(cell_particles_), a.io(particle_cell_), a.io(builds_);
+  }
+
  private:
   int D_ = 0;
   bool half_ = false;

@@ -107,6 +107,42 @@ struct ParticleSet {
   std::vector<double> shear_rate_squared; ///< sigma^{ab} sigma_{ab} [1/fm^2]
   std::vector<double> acceleration;       ///< D n: du_hat/dtau of the last evaluation
 
+  /// The whole set, for checkpoints (state_archive.hpp).
+  template <class Archive>
+  void serialize(Archive& a) {
+    a.io(layout);
+    a.io(state);
+    a.io(weight);
+    a.io(sigma_star);
+    a.io(dsigma_star);
+    a.io(gamma);
+    a.io(energy_density);
+    a.io(pressure);
+    a.io(entropy_density);
+    a.io(temperature);
+    a.io(sound_speed_squared);
+    a.io(enthalpy_per_sigma);
+    a.io(pressure_over_sigma_star2);
+    a.io(chemical_potential);
+    a.io(charge_density);
+    a.io(pressure_derivative_e);
+    a.io(pressure_derivative_n);
+    a.io(eos_rung);
+    a.io(eos_status);
+    a.io(alpha_gradient);
+    a.io(relative_current);
+    a.io(current_divergence);
+    a.io(diffusion_rate);
+    a.io(velocity_gradient);
+    a.io(momentum_flux);
+    a.io(gradient_correction);
+    a.io(tau_pi);
+    a.io(tau_Pi);
+    a.io(expansion_rate);
+    a.io(shear_rate_squared);
+    a.io(acceleration);
+  }
+
   Index size() const { return layout.n; }
 
   void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false, int source_globals = 0,

@@ -50,6 +50,13 @@ struct Conservation {
   std::vector<double> deposited_momentum;  ///< D values, like momentum
   double deposited_charges[3] = {0.0, 0.0, 0.0};
   std::vector<double> jet_energy;
+
+  template <class Archive>
+  void serialize(Archive& a) {
+    a.io(tau), a.io(energy), a.io(longitudinal_work), a.io(regulator_energy), a.io(revival_energy), a.io(momentum);
+    a.io(entropy), a.io(charges), a.io(sources), a.io(deposited_energy), a.io(deposited_momentum);
+    a.io(deposited_charges), a.io(jet_energy);
+  }
 };
 
 /// A zero-copy view of one SoA field: `components` arrays of `n` values, `stride` apart.
@@ -122,6 +129,19 @@ class SimulationBase {
   virtual std::vector<Conservation> conservation_steps() const = 0;
   /// What bounds the step in the current state (after initialise).
   virtual StepLimits step_limits() const = 0;
+  /// A copy of the whole event state (particles, clock, accumulators, freeze-out records, source
+  /// state, neighbour list and storage order; about the memory() of this one): restore() of it
+  /// continues bit for bit as this simulation would from here.
+  virtual std::unique_ptr<SimulationBase> clone() const = 0;
+  /// Back to the state of `saved`, a clone() of this simulation (Error for a clone of another
+  /// combination of dimension, coordinates, viscosity and charges).
+  virtual void restore(const SimulationBase& saved) = 0;
+  /// The same state as bytes, for a checkpoint file; load_state() of them, on a simulation made
+  /// with the same settings, EoS and sources (set_sources first, no initialise), continues bit
+  /// for bit. The bytes are for this build on this machine type (a header checks the combination
+  /// and the particle count; Error otherwise).
+  virtual std::string save_state() const = 0;
+  virtual void load_state(const std::string& bytes) = 0;
   /// Steps until tau == tau_target exactly, or max_steps steps; returns the steps taken.
   virtual long advance(double tau_target, long max_steps) = 0;
 

@@ -247,6 +247,12 @@ class SourceSet {
   /// Appends one JetRecord per jet for the state (tau, in, globals) (time switches at tau).
   void record(double tau, const SourceInput& in, const double* globals);
   const std::vector<JetRecord>& history() const { return history_; }
+  /// What changes during a run (the records; the jet energies are state globals), for
+  /// checkpoints (state_archive.hpp): the sources themselves come from the configuration.
+  template <class Archive>
+  void serialize_history(Archive& a) {
+    a.io(history_);
+  }
   void clear_history() { history_.clear(); }
 
   /// Jet position at tau (internal: fm; eta unchanged).

@@ -1,0 +1,217 @@
+"""Checkpoint and restart (output.checkpoint_every, relsph run --resume): a run killed with
+SIGKILL after a checkpoint, or during the write of one, and resumed ends bit for bit as the
+uninterrupted run; the engine's saved state restores every feature it holds."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from relsph import _core
+from relsph.checkpoint import checkpoint_path
+
+ONE_THREAD = {"threads": 1}
+
+
+def gubser_freezeout() -> dict[str, Any]:
+    """Ideal (2+1)D Gubser with a freeze-out surface: particles, clock, surface records."""
+    return {
+        **ONE_THREAD, "dimension": 2, "coordinates": "milne",
+        "initial_conditions": {"type": "gubser", "spacing": 0.25, "extent": 3.0},
+        "time": {"tau_end": 2.0}, "freezeout": {"temperature": 0.2},
+        "output": {"times": [1.3, 2.0], "progress": "off", "checkpoint_every": 5},
+    }
+
+
+def viscous_jet() -> dict[str, Any]:
+    """Viscous (2+1)D Milne Gubser profile with a di-jet, a regulator and skip_dead: source
+    records, jet energies, dead particles, regulator accumulators, viscous state."""
+    return {
+        **ONE_THREAD, "dimension": 2, "coordinates": "milne",
+        "initial_conditions": {"type": "gubser", "spacing": 0.25, "extent": 3.0, "viscous": False},
+        "hydro": {"shear": {"model": "constant", "eta_over_s": 0.2}, "initial": "zero",
+                  "regulator": {"max_inverse_reynolds": 1.0}},
+        "sources": [{"type": "dijet", "energy": 50.0, "slab_width": 0.1}],
+        "time": {"tau_end": 1.6}, "freezeout": {"temperature": 0.2, "skip_dead": True},
+        "output": {"times": [1.3, 1.6], "progress": "off", "checkpoint_every": 4},
+    }
+
+
+def run_cli(config: Path, *args: str, prelude: str = "") -> subprocess.CompletedProcess[str]:
+    """``relsph run CONFIG ARGS`` in a fresh interpreter; ``prelude`` runs first (to plant a kill)."""
+    script = f"import sys\n{prelude}\nfrom relsph import cli\nsys.exit(cli.main(['run', {str(config)!r}, *{list(args)!r}]))\n"
+    return subprocess.run([sys.executable, "-c", script], cwd=config.parent, capture_output=True, text=True,
+                          timeout=300)
+
+
+# after the N-th checkpoint is written (or while the N-th is written), the process kills itself
+KILL_AFTER = """
+import os, signal
+import relsph.checkpoint as ck
+import relsph.run as rr
+_write, _calls = ck.write_checkpoint, [0]
+def write(*a, **k):
+    _calls[0] += 1
+    _write(*a, **k)
+    if _calls[0] == {n}:
+        os.kill(os.getpid(), signal.SIGKILL)
+rr.write_checkpoint = write
+"""
+
+KILL_DURING = """
+import os, signal
+import numpy
+import relsph.checkpoint as ck
+_frombuffer, _calls = numpy.frombuffer, [0]
+def frombuffer(data, dtype=None):
+    _calls[0] += 1
+    if _calls[0] == 2 * {n}:  # the second dataset (the output copy) of the n-th checkpoint
+        os.kill(os.getpid(), signal.SIGKILL)
+    return _frombuffer(data, dtype=dtype)
+ck.np = type(numpy)("numpy_shim")
+ck.np.frombuffer, ck.np.uint8 = frombuffer, numpy.uint8
+"""
+
+
+def h5_contents(path: Path) -> dict[str, Any]:
+    """Every dataset and attribute of the file, except the run's timings."""
+    out: dict[str, Any] = {}
+
+    def visit(name: str, obj: Any) -> None:
+        if isinstance(obj, h5py.Dataset):
+            out[name] = obj[()]
+        for key, value in obj.attrs.items():
+            if key not in {"wall_seconds", "cpu_seconds"}:
+                out[f"{name}@{key}"] = value
+
+    with h5py.File(path, "r") as f:
+        f.visititems(visit)
+        for key, value in f.attrs.items():
+            out[f"@{key}"] = value
+    return out
+
+
+def assert_identical(a: Path, b: Path) -> None:
+    ca, cb = h5_contents(a), h5_contents(b)
+    assert sorted(ca) == sorted(cb)
+    for key in ca:
+        va, vb = np.asarray(ca[key]), np.asarray(cb[key])
+        assert va.shape == vb.shape and (np.array_equal(va, vb) or va.tobytes() == vb.tobytes()), key
+
+
+@pytest.mark.parametrize("make", [gubser_freezeout, viscous_jet], ids=["gubser_freezeout", "viscous_jet"])
+def test_resume_after_kill_is_bit_identical(tmp_path: Path, make: Any) -> None:
+    config = make()
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    for d in (whole, killed):
+        d.mkdir()
+        (d / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+    proc = run_cli(whole / "c.yaml", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert not checkpoint_path(whole / "run.h5").exists()  # removed once the run has ended
+
+    proc = run_cli(killed / "c.yaml", "--quiet", prelude=KILL_AFTER.format(n=2))
+    assert proc.returncode == -9
+    ckpt = checkpoint_path(killed / "run.h5")
+    with h5py.File(ckpt, "r") as f:
+        assert int(f.attrs["step"]) == 2 * config["output"]["checkpoint_every"]
+    assert not (killed / "run.h5").exists()  # the output was still a temporary file
+    proc = run_cli(killed / "c.yaml", "--quiet", "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert not ckpt.exists() and [p.name for p in killed.iterdir() if p.name.startswith(".")] == []
+    assert_identical(whole / "run.h5", killed / "run.h5")
+
+
+def test_kill_during_a_checkpoint_write_keeps_the_previous_one(tmp_path: Path) -> None:
+    config = gubser_freezeout()
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+    whole = tmp_path / "whole.h5"
+    assert run_cli(tmp_path / "c.yaml", "--quiet", "--output", str(whole)).returncode == 0
+
+    proc = run_cli(tmp_path / "c.yaml", "--quiet", prelude=KILL_DURING.format(n=2))
+    assert proc.returncode == -9
+    ckpt = checkpoint_path(tmp_path / "run.h5")
+    with h5py.File(ckpt, "r") as f:  # the first checkpoint, intact
+        assert int(f.attrs["step"]) == config["output"]["checkpoint_every"]
+    assert any(p.name.startswith(f".{ckpt.name}.tmp-") for p in tmp_path.iterdir())  # the torn write
+    proc = run_cli(tmp_path / "c.yaml", "--quiet", "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # stale temporaries removed
+    assert_identical(whole, tmp_path / "run.h5")
+
+
+def test_resume_errors(tmp_path: Path) -> None:
+    config = gubser_freezeout()
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+    proc = run_cli(path, "--quiet", "--resume")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "relsph: run: --resume: no checkpoint run.checkpoint.h5 (output.checkpoint_every "
+        "writes one)"]
+    assert run_cli(path, "--quiet", prelude=KILL_AFTER.format(n=1)).returncode == -9
+    other = tmp_path / "other.yaml"
+    other.write_text(yaml.safe_dump({**config, "time": {"tau_end": 2.5},
+                                     "output": {**config["output"], "file": "run.h5"}}))
+    proc = run_cli(other, "--quiet", "--resume")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "was written by another configuration" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    checkpoint_path(tmp_path / "run.h5").write_bytes(b"not hdf5")
+    proc = run_cli(path, "--quiet", "--resume")
+    assert proc.returncode == 1 and proc.stderr.startswith("relsph: run: --resume: cannot read checkpoint ")
+
+
+def engine(viscous: bool) -> Any:
+    s = _core.Settings()
+    s.dimension, s.coordinates, s.tau0, s.threads = 2, "milne", 1.0, 1
+    s.sph.h = 0.5
+    if viscous:
+        s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
+    return s
+
+
+def gubser_state(spacing: float = 0.25) -> tuple[np.ndarray, ...]:
+    g = np.arange(-12, 13) * spacing
+    X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
+    T = 0.3 * np.exp(-(X**2 + Y**2) / 4.0)
+    return np.c_[X, Y], np.zeros((X.size, 2)), np.full(X.size, spacing**2), T
+
+
+def test_engine_state_round_trip_and_checks() -> None:
+    """state_bytes -> load_state_bytes continues bit for bit; the in-memory save_state too; a state of
+    another kind of run, a truncated one and one of another size are one-line errors."""
+    pos, u, vol, T = gubser_state()
+    a = _core.Simulation(engine(viscous=True))
+    a.initialise(pos, u, vol, "temperature", T, navier_stokes=False)
+    a.advance(1.2)
+    blob, saved = a.state_bytes(), a.save_state()
+    a.advance(1.5)
+    b = _core.Simulation(engine(viscous=True))
+    b.initialise(pos, u, vol, "temperature", T, navier_stokes=False)
+    b.load_state_bytes(blob)
+    b.advance(1.5)
+    a2 = _core.Simulation(engine(viscous=True))
+    a2.initialise(pos, u, vol, "temperature", T, navier_stokes=False)
+    a2.restore_state(saved)
+    a2.advance(1.5)
+    assert a.steps == b.steps == a2.steps and a.tau == b.tau == a2.tau
+    for key, value in a.snapshot().items():
+        assert np.array_equal(value, b.snapshot()[key]) and np.array_equal(value, a2.snapshot()[key]), key
+    ideal = _core.Simulation(engine(viscous=False))
+    ideal.initialise(pos, u, vol, "temperature", T)
+    with pytest.raises(_core.EngineError, match="another kind of run"):
+        ideal.load_state_bytes(blob)
+    with pytest.raises(_core.EngineError, match="truncated or corrupt"):
+        b.load_state_bytes(blob[: len(blob) // 2])
+    small = _core.Simulation(engine(viscous=True))
+    p2, u2, v2, T2 = (x[:100] for x in gubser_state())
+    small.initialise(p2, u2, v2, "temperature", T2, navier_stokes=False)
+    with pytest.raises(_core.EngineError, match=r"has 625 particles, this run 100"):
+        small.load_state_bytes(blob)
