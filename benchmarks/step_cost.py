@@ -9,13 +9,14 @@ alternately, --repeat times each, so that the load of the shared machine hits bo
 the medians are compared; --sort adds this build with sph.sort_particles on (a shuffled-free
 lattice input, sorted along a Morton curve by the engine); --skins runs this build once per
 sph.skin value instead, --correction adds it with sph.gradient_correction on, --deconvolution
-with sph.gradient_correction and sph.gradient_deconvolution on.
+with sph.gradient_correction and sph.gradient_deconvolution on, --shock-off adds it with
+sph.shock_capturing.enabled false (named shock_off; the default build runs it on).
 
 Run by hand:
     .venv/bin/python benchmarks/step_cost.py [--particles 100000] [--steps 10] [--repeat 5]
                                              [--baseline FOLDER] [--sort]
                                              [--skins 0.1,0.2,0.3,0.5] [--correction]
-                                             [--deconvolution]
+                                             [--deconvolution] [--shock-off]
 writes benchmarks/results/step_cost.json.
 """
 
@@ -49,7 +50,7 @@ def _load_core(package_dir: str | None):
 
 
 def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort: bool, shuffle: bool = False,
-             skin: float | None = None, correction: bool | str = False) -> dict:
+             skin: float | None = None, correction: bool | str = False, shock_off: bool = False) -> dict:
     import numpy as np
 
     core = _load_core(core_path)
@@ -72,6 +73,8 @@ def _run_one(case: str, particles: int, steps: int, core_path: str | None, sort:
         set_setting(s, "sph.gradient_deconvolution", correction == "deconvolved")
     if sort:
         set_setting(s, "sph.sort_particles", True)
+    if shock_off:
+        set_setting(s, "sph.shock_capturing.enabled", False)
     pos, u, vol, T = gubser_lattice(particles, spacing)
     if shuffle:  # the lattice handed over in a random order (as from a sampled initial state)
         order = np.random.default_rng(1).permutation(len(T))
@@ -104,6 +107,8 @@ def main() -> None:
     parser.add_argument("--deconvolution", action="store_true",
                         help="also this build with sph.gradient_correction and gradient_deconvolution on "
                         "(named deconvolved; viscous case)")
+    parser.add_argument("--shock-off", action="store_true",
+                        help="also this build with sph.shock_capturing.enabled false (named shock_off)")
     parser.add_argument("--skins", default=None,
                         help="comma-separated sph.skin values: this build once per skin (named skin=VALUE)")
     parser.add_argument("--output", type=Path, default=ROOT / "benchmarks" / "results" / "step_cost.json")
@@ -112,9 +117,10 @@ def main() -> None:
     if args.child:
         job = json.loads(args.child)
         print(json.dumps(_run_one(job["case"], job["particles"], job["steps"], job["core"], job["sort"], job["shuffle"],
-                                  job.get("skin"), job.get("correction", False))))
+                                  job.get("skin"), job.get("correction", False), job.get("shock_off", False))))
         return
     builds = {"this": (None, False, None, False)}
+    shock_off = {"shock_off"}
     if args.skins:
         builds = {f"skin={v}": (None, False, float(v), False) for v in args.skins.split(",")}
     if args.sort:
@@ -123,6 +129,8 @@ def main() -> None:
         builds["corrected"] = (None, False, None, True)
     if args.deconvolution:
         builds["deconvolved"] = (None, False, None, "deconvolved")
+    if args.shock_off:
+        builds["shock_off"] = (None, False, None, False)
     if args.baseline:
         builds["baseline"] = (args.baseline, False, None, False)
     env = dict(os.environ, OMP_NUM_THREADS="1")
@@ -131,7 +139,7 @@ def main() -> None:
         for case in args.cases.split(","):
             for name, (core, sort, skin, correction) in builds.items():
                 job = dict(case=case, particles=args.particles, steps=args.steps, core=core, sort=sort,
-                           shuffle=args.shuffle, skin=skin, correction=correction)
+                           shuffle=args.shuffle, skin=skin, correction=correction, shock_off=name in shock_off)
                 out = subprocess.run([sys.executable, __file__, "--child", json.dumps(job)], env=env,
                                      capture_output=True, text=True, check=True)
                 row = json.loads(out.stdout.strip().splitlines()[-1])
@@ -155,6 +163,8 @@ def main() -> None:
             line += f"  sorted/this {summary[case]['sorted']['median_us_per_particle_step'] / summary[case]['this']['median_us_per_particle_step']:.3f}"
         if "corrected" in summary[case]:
             line += f"  corrected/this {summary[case]['corrected']['median_us_per_particle_step'] / summary[case]['this']['median_us_per_particle_step']:.3f}"
+        if "shock_off" in summary[case]:
+            line += f"  this/shock_off {summary[case]['this']['median_us_per_particle_step'] / summary[case]['shock_off']['median_us_per_particle_step']:.3f}"
         if "baseline" in summary[case]:
             line += f"  this/baseline {summary[case]['this']['median_us_per_particle_step'] / summary[case]['baseline']['median_us_per_particle_step']:.3f}"
         print(line)

@@ -44,5 +44,8 @@ def test_bjorken_conservation(run_hydro) -> None:
     # the energy per unit rapidity falls as tau^(-1/3) but energy + pdV work is conserved
     assert cons["energy"][-1] / cons["energy"][0] < 0.5
     assert np.max(np.abs(total / total[0] - 1.0)) < 1e-3
-    np.testing.assert_allclose(cons["entropy"], cons["entropy"][0], rtol=1e-12)
+    # ideal flow conserves entropy; the shock capturing (on by default) adds what the free ends'
+    # compressions produce: measured +7e-8 by tau = 10 tau0 (nothing in the boost-invariant bulk)
+    assert np.all(np.diff(cons["entropy"]) >= 0.0)
+    np.testing.assert_allclose(cons["entropy"], cons["entropy"][0], rtol=1e-6)
     np.testing.assert_allclose(cons["momentum"], 0.0, atol=1e-8 * cons["energy"][0])

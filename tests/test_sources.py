@@ -343,9 +343,10 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     under their own kernel's density; dead particles stream freely and do not limit the step."""
     run = run_hydro(dijet500_config(skip_dead=True, times=[2.0, 12.0]), "dijet500")
     r = run.result
-    # ended by freeze-out, not by tau_end: measured at tau = 6.26 fm/c after 421 steps (30 s on
-    # 1 thread)
-    assert r.status == "ok" and r.frozen_out and r.tau < 7.0
+    # ended by freeze-out, not by tau_end: measured at tau = 7.45 fm/c after 921 steps (110 s on
+    # 1 thread; 6.26 fm/c after 421 steps without shock capturing: the pair viscosity in the jets'
+    # shocks heats the fluid, and its signal speed shortens the step)
+    assert r.status == "ok" and r.frozen_out and r.tau < 8.0
     assert r.frozen == r.particles == 40401
     assert [t for t, _ in run.snapshots] == [1.0, 2.0, r.tau]
     last = run.snapshots[-1][1]
@@ -385,7 +386,10 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     # regulator's rescaling of pi is -9.57 GeV (-1.0e-2) and dead particles coming back to life
     # -7.76 GeV (-8.1e-3, nearly all in one revival at tau ~ 6.2); the rest (time stepping and
     # the jets' coupling) is at most 6.4e-3. (Before the viscous gradients were taken of
-    # u_hat/gamma, the balance grew to +6.4e-2 by tau = 4.)
+    # u_hat/gamma, the balance grew to +6.4e-2 by tau = 4.) With shock capturing (on by default)
+    # the balance is the same to tau = 4 (6.8e-3) and ends at -4.87e-2: regulator -2.47e-2,
+    # revivals -8.6e-3, the rest at most 1.78e-2 (the time stepping of the pair viscosity's heating
+    # in the cavities the jets blew, where near-vacuum particles are shocked).
     from relsph.run import format_summary, step_energy_balance
 
     steps = r.conservation_steps
@@ -394,11 +398,11 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     early = steps["tau"] <= 2.5
     assert np.max(np.abs(balance[early])) < 1e-2
     assert np.max(np.abs(balance[steps["tau"] <= 4.0])) < 1e-2
-    assert np.max(np.abs(balance)) < 0.04
-    assert np.max(np.abs(rest)) < 1e-2
+    assert np.max(np.abs(balance)) < 0.06
+    assert np.max(np.abs(rest)) < 2.5e-2
     scale = steps["energy"][0] + steps["deposited_energy"][-1]
     for key in ("regulator_energy", "revival_energy"):
-        assert steps[key][0] == 0.0 and 0.0 < abs(steps[key][-1]) < 0.02 * scale, key
+        assert steps[key][0] == 0.0 and 0.0 < abs(steps[key][-1]) < 0.03 * scale, key  # regulator 2.47e-2
     summary = format_summary(r)  # the summary says where the energy went
     assert "of it regulator energy" in summary and "of it revival energy" in summary
     assert "the rest, largest" in summary

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
+from analytic import riemann
 from hydro_run import HydroRun, run_config
 from relsph.run import RunError, step_energy_balance
 
@@ -31,29 +31,9 @@ def one_line(exc: BaseException) -> str:
 
 # ------------------------------------------------------------------------------ shock tubes
 
-CS = 1.0 / math.sqrt(3.0)  # conformal EoS, P = e/3
-
-
-def riemann_plateau(e_left: float, e_right: float) -> tuple[float, float, float, float]:
-    """Exact Riemann problem of a conformal fluid (P = e/3) at rest on both sides, e_left > e_right:
-    a rarefaction into the left state, a shock into the right one. Returns (e*, v*, tail speed
-    of the rarefaction, shock speed). Rarefaction: the Riemann invariant atanh v + (c_s/(1+c_s^2))
-    ln e is constant (c_s/(1+c_s^2) = sqrt(3)/4); shock: Taub's jump condition for the relative
-    velocity, v^2 = (P*-P_R)(e*-e_R)/((e_R+P*)(e*+P_R)) (Landau & Lifshitz, Fluid Mechanics,
-    §135); the shock speed from the lab-frame jump of T^{0x} over T^{00}. The pressure, hence e,
-    is continuous across the contact, so one e* holds from the rarefaction tail to the shock."""
-
-    def shock_v(es: float) -> float:
-        return math.sqrt((es - e_right) ** 2 / 3.0 / ((e_right + es / 3.0) * (es + e_right / 3.0)))
-
-    def mismatch(log_es: float) -> float:
-        return math.atanh(shock_v(math.exp(log_es))) - math.sqrt(3.0) / 4.0 * (math.log(e_left) - log_es)
-
-    es = math.exp(brentq(mismatch, math.log(e_right) + 1e-12, math.log(e_left), xtol=1e-14))
-    v = math.tanh(math.sqrt(3.0) / 4.0 * math.log(e_left / es))
-    g2, p = 1.0 / (1.0 - v * v), es / 3.0
-    shock_speed = (es + p) * g2 * v / ((es + p) * g2 - p - e_right)
-    return es, v, (v - CS) / (1.0 - v * CS), shock_speed
+CS = riemann.CS  # conformal EoS, P = e/3
+# (e*, v*, tail speed of the rarefaction, shock speed) of the exact solution (docs/physics.md §10.5)
+riemann_plateau = riemann.plateau
 
 
 def test_riemann_plateau_reference() -> None:
@@ -102,8 +82,9 @@ def plateau(run: HydroRun, ratio: float) -> tuple[float, float, int]:
 
 
 def test_shock_tube_10(tmp_path: Path) -> None:
-    """e_L/e_R = 10: conserved and accurate. Measured: energy 9.8e-5, momentum 1.4e-5 (of E);
-    plateau e 0.31238 vs exact 0.31398 (-0.5 %), v 0.4554 vs 0.4634 (-1.7 %), 64 particles."""
+    """e_L/e_R = 10: conserved and accurate. Measured with shock capturing (the default): energy
+    7.4e-5, momentum 7.5e-6 (of E); plateau e 0.31333 vs exact 0.31398 (-0.2 %), v 0.4626 vs 0.4634
+    (-0.17 %), 64 particles (without: energy 9.8e-5, momentum 1.4e-5, e -0.5 %, v -1.7 %)."""
     run = shock_tube(tmp_path, 10.0)
     assert run.result.status == "ok"
     assert run.energy_drift() < 3e-4 and run.momentum_drift() < 1e-4
@@ -113,40 +94,38 @@ def test_shock_tube_10(tmp_path: Path) -> None:
     assert abs(e_sph / es - 1) < 0.015 and abs(v_sph / v - 1) < 0.03
 
 
-@pytest.mark.parametrize(
-    "ratio, energy, momentum, e_plateau, v_plateau",
-    # measured: energy drift, momentum drift, SPH median e and v in the exact plateau
-    [(1e3, 1.57e-4, 4.78e-4, 1.18e-3, 0.9728), (1e6, 2.38e-4, 8.72e-4, None, None)],
-)
-def test_strong_shock_tubes_conserve_but_are_wrong(
-    tmp_path: Path, ratio: float, energy: float, momentum: float, e_plateau: Any, v_plateau: Any
-) -> None:
-    """e_L/e_R = 1e3 and 1e6: the run ends "ok" and conserves energy and momentum to < 1e-3, but the
-    solution is wrong. Ideal SPH has no shock capturing (no artificial viscosity), so the fast
-    rarefied left fluid streams through the dense compressed right fluid instead of piling up
-    behind a shock: particles change order. For 1e3 the exact plateau has e* = 0.02845, v* = 0.9123;
-    the SPH particles there have e = 1.2e-3 (24 times too small) and v = 0.973. For 1e6 the
-    exact plateau (e* = 7.1e-4, from 0.9861 t to 0.9981 t) is thinner than a kernel and holds no
-    particle at this resolution.
-
-    A fixed engine (shock capturing) keeps the particles in order and puts e within a few % of e*
-    in the plateau; then this test fails and must become an accuracy test like the 10:1 tube."""
-    run = shock_tube(tmp_path, ratio)
+def test_strong_shock_tube_1000(tmp_path: Path) -> None:
+    """e_L/e_R = 1e3 with shock capturing (on by default, docs/physics.md §5.9): conserved, and the
+    particles no longer stream through each other (before shock capturing the left fluid passed the
+    right by 0.05 fm and the plateau had e = 1.2e-3), but at this resolution (h = 2 spacings) the
+    plateau is wrong: the left fluid expands 14-fold in density, leaving 0.14 spacings per h, where
+    the SPH sums do not converge. Measured: energy 1.8e-4, momentum 3.8e-4; plateau median e 7.6e-3 vs
+    exact 2.845e-2, v 0.779 vs 0.912 (19 particles); particles pass each other by at most 0.011 fm
+    (0.53 h). The accurate tube needs h = 4 spacings and 1/800 fm (tests/test_shock_capturing.py:
+    L1 4.7e-3); a fixed engine (adaptive h) would be accurate here too."""
+    run = shock_tube(tmp_path, 1e3)
     assert run.result.status == "ok"
-    assert run.energy_drift() == pytest.approx(energy, rel=0.3)
-    assert run.momentum_drift() == pytest.approx(momentum, rel=0.3)
-    x = run.snapshots[-1][1]["position"][:, 0]
-    started_right = np.linspace(-1.5, 1.5, 301) > 0.0
-    # particles that started on the left are now ahead of (to the right of) particles that
-    # started on the right: interpenetration
-    assert x[~started_right].max() > x[started_right].min() + 0.05
-    e_sph, v_sph, n = plateau(run, ratio)
-    if e_plateau is None:
-        assert n == 0
-    else:
-        es, v, _, _ = riemann_plateau(1.0, 1.0 / ratio)
-        assert e_sph == pytest.approx(e_plateau, rel=0.2) and e_sph < 0.1 * es
-        assert v_sph == pytest.approx(v_plateau, abs=0.01) and v_sph > v + 0.05
+    assert run.energy_drift() < 3e-4 and run.momentum_drift() < 6e-4
+    x = run.snapshots[-1][1]["position"][:, 0]  # in the initial order, the order in x
+    assert np.max(x - np.minimum.accumulate(x[::-1])[::-1]) < 0.015
+    e_sph, v_sph, n = plateau(run, 1e3)
+    es, v, _, _ = riemann_plateau(1.0, 1e-3)
+    assert n > 10
+    assert e_sph == pytest.approx(7.6e-3, rel=0.2) and v_sph == pytest.approx(0.779, abs=0.02)
+
+
+def test_strong_shock_tube_1e6_fails_at_the_start(tmp_path: Path) -> None:
+    """e_L/e_R = 1e6: one engine error in the first steps. The right state's particles next to the
+    jump have 1e-6 of the left enthalpy; the first step accelerates them to u ~ 1e3 and the shock
+    capturing then heats them far beyond what one explicit step resolves (heating at fixed momentum
+    slows a particle: the explicit step of that rate overshoots). A fixed engine (a time step that
+    resolves the acceleration and the heating of each particle) finishes; without shock capturing the
+    run finished with the left fluid streaming through the right (energy 2.4e-4, momentum 8.7e-4)."""
+    with pytest.raises(RunError) as info:
+        shock_tube(tmp_path, 1e6)
+    text = str(info.value)
+    assert "\n" not in text
+    assert re.match(r"relsph: engine: non-finite (position|velocity) of particle \d+ at tau = 0\.0\d+ fm/c after step \d ", text), text
 
 
 # ------------------------------------------------------------------------------ near vacuum
@@ -217,37 +196,48 @@ def grid_run(path: Path, tau_end: float, hydro: Any = None, dimension: int = 2, 
 
 
 def test_white_noise_ideal(tmp_path: Path, run_hydro: Any) -> None:
-    """(2+1)D Milne white noise, ideal, tau 1 -> 3 fm/c. Measured: 20 steps, energy 3.7e-3,
-    momentum 5.0e-4 (of E) -- the adaptive step (cfl 0.25) on the steepest gradients."""
-    run = run_hydro(grid_run(white_noise(tmp_path, 1, 4.0), 3.0), "noise")
+    """(2+1)D Milne white noise, ideal, tau 1 -> 3 fm/c. Without shock capturing: 20 steps, energy
+    3.7e-3, momentum 5.0e-4 (of E), entropy conserved. With it (the default) the run fails today:
+    "non-finite velocity of particle 93 at tau = 1.14 fm/c after step 3" -- a quarter of the cells
+    are below 5e-3 of the peak, and such a near-vacuum particle squeezed by hot neighbours is heated
+    by the pair viscosity far beyond its own enthalpy within one step (heating at fixed momentum slows
+    it at that rate, which the explicit step does not resolve; docs/physics.md §5.9). A fixed engine
+    (an implicit or rate-limited heating of such particles) ends the run with conservation checked."""
+    path = white_noise(tmp_path, 1, 4.0)
+    run = run_hydro(grid_run(path, 3.0, sph={"shock_capturing": {"enabled": False}}), "noise")
     assert run.result.status == "ok" and run.result.particles == 441
     assert run.energy_drift() == pytest.approx(3.67e-3, rel=0.2)
     assert run.momentum_drift() < 1e-3
     assert run.conservation["entropy"][-1] == pytest.approx(run.conservation["entropy"][0], rel=1e-12)
+    with pytest.raises(RunError) as err:
+        run_config(grid_run(path, 3.0), tmp_path / "noise_shock.h5")
+    assert re.match(r"relsph: engine: non-finite velocity of particle \d+ at tau = 1\.\d+ fm/c after step \d ",
+                    one_line(err.value)), str(err.value)
 
 
 def test_white_noise_viscous(tmp_path: Path, run_hydro: Any) -> None:
     """The same noise (milder, power 1) with eta/s = 0.2 from pi = 0, tau 1 -> 1.3 fm/c. Measured:
-    energy 2e-4, momentum 5e-7, entropy +0.7 %. The deformation limit of the adaptive step makes the
-    steps small where the noise is steep."""
+    energy 2e-4, momentum 5e-7, entropy +0.7 % without shock capturing; with it (the default) energy
+    3.9e-4, momentum 1.6e-4. The deformation limit of the adaptive step makes the steps small where
+    the noise is steep."""
     run = run_hydro(grid_run(white_noise(tmp_path, 1, 1.0), 1.3, VISCOUS), "noise_visc")
     assert run.result.status == "ok"
-    assert run.energy_drift() < 1e-3 and run.momentum_drift() < 1e-4
+    assert run.energy_drift() < 1e-3 and run.momentum_drift() < 3e-4
     s = run.conservation["entropy"]
     assert 0.0 < s[-1] / s[0] - 1 < 0.05
 
 
 def test_white_noise_navier_stokes_start_collapses_the_step(tmp_path: Path) -> None:
     """The same viscous noise started from Navier-Stokes pi (the engine's gradients of the noise):
-    a clear one-line error today, the step collapses at tau = 1.15 fm/c, set by the deformation
-    limit (a deformation rate of ~1e9 1/fm at one particle, named). A fixed engine bounds pi or
-    resolves the edge and ends the run with conservation checked."""
+    a clear one-line error today, the step collapses at tau = 2.02 fm/c (1.15 without shock
+    capturing), set by the deformation limit (a deformation rate of ~2e8 1/fm at one particle,
+    named). A fixed engine bounds pi or resolves the edge and ends the run with conservation checked."""
     hydro = {**VISCOUS, "initial": "navier_stokes"}
     with pytest.raises(RunError, match=ENGINE_ERROR) as err:
         run_config(grid_run(white_noise(tmp_path, 1, 1.0), 3.0, hydro), tmp_path / "ns.h5")
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.15\d* fm/c, set by the "
-        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\)\) [0-9.e+-]+ 1/fm of particle \d+\); the last good state \(tau = 1\.15\d* fm/c, step \d+\) and a failure report "
+        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 2\.02\d* fm/c, set by the "
+        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\)\) [0-9.e+-]+ 1/fm of particle \d+\); the last good state \(tau = 2\.02\d* fm/c, step \d+\) and a failure report "
         r"\(group failure\) are in .*ns\.h5$",
         one_line(err.value),
     ), str(err.value)
@@ -296,8 +286,9 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     - pi from Navier-Stokes: "non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1"
       (the edge particle's gradients are those of the cutoff; the message blames viscous stresses
       and suggests the regulator, not the actual cause);
-    - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-14 fm/c at
-      tau = 0.7); the message names the limit and the particle that sets it.
+    - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-11 fm/c at
+      tau = 0.70009 with shock capturing, 1e-14 at 0.7 without); the message names the limit and the
+      particle that sets it.
     A fixed engine ends both with a result (conservation checked) or names particle and cause."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:
@@ -308,21 +299,27 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     with pytest.raises(RunError) as err:
         run_config(trento_run(event, 1.0, VISCOUS, buffer=True), tmp_path / "b.h5")
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.7 fm/c, set by the "
+        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.70\d* fm/c, set by the "
         r"(CFL|relaxation|deformation) limit \(.* of particle \d+", one_line(err.value)
     ), str(err.value)
 
 
 def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (11^3 = 1331 particles, steps 0.4 fm and 0.2 in eta). Ideal to
-    tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0): today the
+    tau = 1.5 without shock capturing: measured energy 6.9e-4, momentum 6.9e-5; with it (the default)
+    today "non-finite velocity of particle 1030 at tau = 1.23 fm/c after step 4", as the (2+1)D white
+    noise above (a fixed engine evolves it). Viscous (eta/s 0.2, pi = 0): today the
     first step (dt = dt_max = 0.1) ends in "non-positive entropy of particle 20 at tau = 1.1 fm/c
     after step 1"; a fixed engine (a step limited by the relaxation and deformation limits before it is
     taken) evolves it with conservation checked."""
     grid = white_noise(tmp_path, 3, 2.0, dimension=3, n=11)
-    ideal = run_hydro(grid_run(grid, 1.5, dimension=3), "m3")
+    ideal = run_hydro(grid_run(grid, 1.5, dimension=3, sph={"shock_capturing": {"enabled": False}}), "m3")
     assert ideal.result.particles == 1331
     assert ideal.energy_drift() < 2e-3 and ideal.momentum_drift() < 5e-4
+    with pytest.raises(RunError) as err:
+        run_config(grid_run(grid, 1.5, dimension=3), tmp_path / "m3_shock.h5")
+    assert re.match(r"relsph: engine: non-finite velocity of particle \d+ at tau = 1\.\d+ fm/c after step \d ",
+                    one_line(err.value)), str(err.value)
     with pytest.raises(RunError) as err:
         run_config(grid_run(grid, 1.3, VISCOUS, dimension=3), tmp_path / "m3v.h5")
     assert one_line(err.value).startswith(
@@ -463,17 +460,17 @@ def test_500_GeV_and_2_TeV_jets(run_hydro: Any) -> None:
 @pytest.mark.slow
 def test_spent_jet_overshoots_zero(run_hydro: Any) -> None:
     """A 500 GeV di-jet with dE/dl = 3000 GeV/fm s/s0 is spent within 0.007 fm/c of its start: the
-    deposit heats the fluid, s at the jet grows, so does the loss. Today the last step removes
-    74.4 GeV from a jet that has 16.1 GeV: each jet ends at -58.25 GeV, 2 x 558.25 GeV are
-    deposited (11165 per unit eta), and the per-step balance is off by 0.68 (at worst 1.17).
+    deposit heats the fluid, s at the jet grows, so does the loss. Today each jet ends at -42.80 GeV
+    (-58.25 without shock capturing, which changes the fluid the deposit heats), 2 x 542.80 GeV are
+    deposited (10856 per unit eta), and the per-step balance is off by 0.69 (at worst 1.17).
     A fixed engine caps the loss of a step at the jet's remaining energy (jet energy >= 0,
     deposited = 2 x 500 / 0.1 = 10000 per unit eta) and resolves the runaway in time."""
     run = run_hydro(jet_run(500.0, 1.15, dEdl0=3000.0), "spent")
     c = run.conservation
     assert run.result.status == "ok"
-    np.testing.assert_allclose(c["jet_energy"][-1], -58.25, atol=0.05)
+    np.testing.assert_allclose(c["jet_energy"][-1], -42.80, atol=0.05)
     assert c["deposited_energy"][-1] == pytest.approx((1000.0 - c["jet_energy"][-1].sum()) / 0.1, rel=1e-12)
-    assert step_energy_balance(run.result.conservation_steps)[-1] == pytest.approx(0.68, abs=0.02)
+    assert step_energy_balance(run.result.conservation_steps)[-1] == pytest.approx(0.69, abs=0.02)
 
 
 # ------------------------------------------------------------------------------ lattice EoS

@@ -127,6 +127,13 @@ void register_simulation(py::module_& m) {
   // Settings: nested like the YAML sections. The meaning, unit and configuration key of every
   // field are in python/relsph/schema.py (docs/engine_api.md's settings table is generated from it).
   using namespace relsph;
+  py::class_<ShockCapturingSettings>(m, "ShockCapturingSettings", "Engine settings of sph.shock_capturing.")
+      .def(py::init<>())
+      .def_readwrite("enabled", &ShockCapturingSettings::enabled)
+      .def_readwrite("alpha", &ShockCapturingSettings::alpha)
+      .def_readwrite("beta", &ShockCapturingSettings::beta)
+      .def_readwrite("switch_threshold", &ShockCapturingSettings::switch_threshold)
+      .def_readwrite("conductivity", &ShockCapturingSettings::conductivity);
   py::class_<SPHSettings>(m, "SPHSettings", "Engine settings of the sph section.")
       .def(py::init<>())
       .def_readwrite("h", &SPHSettings::h)
@@ -134,7 +141,8 @@ void register_simulation(py::module_& m) {
       .def_readwrite("skin", &SPHSettings::skin)
       .def_readwrite("gradient_correction", &SPHSettings::gradient_correction)
       .def_readwrite("gradient_deconvolution", &SPHSettings::gradient_deconvolution)
-      .def_readwrite("sort_particles", &SPHSettings::sort_particles);
+      .def_readwrite("sort_particles", &SPHSettings::sort_particles)
+      .def_readwrite("shock_capturing", &SPHSettings::shock_capturing);
   py::class_<TimeSettings>(m, "TimeSettings", "Engine settings of the time section.")
       .def(py::init<>())
       .def_readwrite("dt", &TimeSettings::dt)

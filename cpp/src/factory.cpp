@@ -197,6 +197,10 @@ void check_common(const Settings& s) {
   check_positive("time.dt_max", s.time.dt_max);
   check_positive("time.relaxation_factor", s.time.relaxation_factor);
   if (!(s.sph.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.sph.skin));
+  check_positive("sph.shock_capturing.alpha", s.sph.shock_capturing.alpha);
+  check_nonnegative("sph.shock_capturing.beta", s.sph.shock_capturing.beta);
+  check_nonnegative("sph.shock_capturing.switch_threshold", s.sph.shock_capturing.switch_threshold);
+  check_nonnegative("sph.shock_capturing.conductivity", s.sph.shock_capturing.conductivity);
   if (!(s.time.dt >= 0.0) || !std::isfinite(s.time.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.time.dt));
   if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);
   else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");

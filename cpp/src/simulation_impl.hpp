@@ -60,6 +60,7 @@ class Simulation final : public SimulationBase {
       : settings_(settings),
         shear_on_(settings.hydro.shear.on()),
         bulk_on_(settings.hydro.bulk.on()),
+        shock_on_(settings.sph.shock_capturing.enabled),
         eos_(eos),
         ceos_(std::move(charged_eos)),
         transport_(transport),
@@ -526,6 +527,7 @@ class Simulation final : public SimulationBase {
     add("particles.expansion_rate", P.expansion_rate);
     add("particles.shear_rate_squared", P.shear_rate_squared);
     add("particles.acceleration", P.acceleration);
+    add("particles.shock_capturing", shock_);
     m.emplace_back("neighbours.list", static_cast<double>(neighbours_.list_bytes()));
     m.emplace_back("neighbours.build_scratch", static_cast<double>(neighbours_.bytes() - neighbours_.list_bytes()));
     add("pair_buffers.pair_buffers", pair_buffers_);
@@ -560,6 +562,7 @@ class Simulation final : public SimulationBase {
     if (ceos_) names.push_back("chemical_potential");
     if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved", "velocity_gradient"});
     if (Viscous && settings_.sph.gradient_correction) names.push_back("relaxation_velocity_gradient");
+    if (shock_on_) names.push_back("shock_switch");
     return names;
   }
 
@@ -584,6 +587,11 @@ class Simulation final : public SimulationBase {
     if (Viscous && name == "velocity_gradient") return {particles_.velocity_gradient.data(), n, D * D, n};
     if (Viscous && settings_.sph.gradient_correction && name == "relaxation_velocity_gradient")
       return {particles_.gradient_correction.data(), n, D * D, n};
+    // sph.shock_capturing: the switch alpha_a of the last evaluation (0 before the first step)
+    if (shock_on_ && name == "shock_switch") {
+      if (shock_.size() != static_cast<std::size_t>(kShockFields * n)) shock_.assign(static_cast<std::size_t>(kShockFields * n), 0.0);
+      return {shock_.data(), n, 1, n};
+    }
     auto one = [&](std::vector<double>& v) { return FieldView{v.data(), n, 1, n}; };
     if (name == "weight") return one(particles_.weight);
     if (name == "sigma_star") return one(particles_.sigma_star);
@@ -1165,11 +1173,12 @@ class Simulation final : public SimulationBase {
     density_pass(y, tau, dydt);
     const double t2 = omp_get_wtime();
     thermo_pass(y, tau);
+    if (shock_on_) shock_switch_pass(tau);
     const double t3 = omp_get_wtime();
     // The force pass writes (div of the momentum flux)/sigma* into the velocity rates of dydt,
     // which the update pass then reads and overwrites particle by particle (no extra array).
     if constexpr (Viscous) stress_divergence_pass(y, tau, dydt);
-    else pressure_gradient_pass(y, dydt);
+    else pressure_gradient_pass(y, tau, dydt);
     if (sources_) source_pass(tau, y, dydt);
     if constexpr (Charged)
       if (diffusion_) diffusion_pass(tau, y);
@@ -1633,6 +1642,11 @@ class Simulation final : public SimulationBase {
           }
         src_X = (1.0 + dp_de) * heat + dpn;
       }
+      if (shock_on_) {  // the pair viscosity's heat (at fixed charges)
+        const double dS_shock = shock_entropy_rate(a, J);
+        src_dS += dS_shock;
+        src_X += (1.0 + (ceos_ ? P.pressure_derivative_e[a] : cs2)) * P.temperature[a] * dS_shock;
+      }
       double u[D], r[D];
       for (int k = 0; k < D; ++k) {
         u[k] = uh[k][a];
@@ -1641,7 +1655,7 @@ class Simulation final : public SimulationBase {
         double force = k == kEta ? -G : -J * G;
         if (sources_) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
         r[k] = force / w - cs2 * u[k] * expansion;
-        if (src) r[k] -= u[k] * src_X / w;
+        if (src || shock_on_) r[k] -= u[k] * src_X / w;
         if (k == kEta) r[k] -= u[k] * inv_tau;
       }
       eom::solve_velocity_system<D>(u, g * g, cs2, r);
@@ -1663,9 +1677,113 @@ class Simulation final : public SimulationBase {
     L.globals(dydt)[kLongitudinalWork] = work_rate;
   }
 
+  // ---------------------------------------------------------------- shock capturing
+
+  /// sph.shock_capturing, per particle after the density and thermo passes (docs/physics.md §5.9):
+  /// the switch alpha_a = alpha D_a^2/(D_a^2 + (eps c_s/l)^2) with D_a = max(0, (dsigma*_a/dtau)/sigma*_a) the
+  /// compression rate (-div v of the pair sums: exactly 0 in Bjorken flow, where no particle moves
+  /// in eta, and < 0 wherever the flow expands), eps = switch_threshold and l the shortest kernel
+  /// length; the sound speed, (e+P)/sigma*^2 and the rest-frame energy per weight e/sigma for the
+  /// pair terms.
+  void shock_switch_pass(double tau) {
+    const Index n = particles_.size();
+    if (shock_.size() != static_cast<std::size_t>(kShockFields * n))
+      shock_.assign(static_cast<std::size_t>(kShockFields * n), 0.0);
+    const ShockCapturingSettings& sc = settings_.sph.shock_capturing;
+    double length = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau * scale_[k] : scale_[k]);
+    const double eps = sc.switch_threshold / length;
+    const double J = Geo::jacobian(tau);
+    const auto& P = particles_;
+    double* alpha = shock_.data();
+    double* cs = alpha + n;
+    double* ws = alpha + 2 * n;
+    double* spec = alpha + 3 * n;
+    double* signal = alpha + kShockSignal * n;
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a) {
+      const double c = std::sqrt(std::max(0.0, P.sound_speed_squared[a]));
+      const double rate = P.dsigma_star[a] / P.sigma_star[a];
+      cs[a] = c;
+      // quadratic in D: a resolved smooth compression (D l/c_s << eps) is left nearly untouched
+      const double r2 = rate * rate, t = eps * c;
+      alpha[a] = (rate > 0.0 && !is_dead(a)) ? sc.alpha * r2 / (r2 + t * t) : 0.0;
+      signal[a] = 0.0;
+      ws[a] = (P.energy_density[a] + P.pressure[a]) / (P.sigma_star[a] * P.sigma_star[a]);
+      spec[a] = P.energy_density[a] * J * P.gamma[a] / P.sigma_star[a];  // e/sigma, sigma = sigma*/(J gamma)
+    }
+  }
+
+  /// The dissipation between particles a and b (docs/physics.md §5.9). Returns the pair viscosity,
+  /// in units of P/sigma*^2,
+  ///   Pi_ab = (alpha_a + alpha_b)/4 v_sig (-w_ab) (ws_a + ws_b)/2,  v_sig = c_a + c_b + beta |dv.e|,
+  /// w_ab = (u_hat_a - u_hat_b).e_ab < 0 (tetrad, e_ab the unit separation), 0 unless the pair
+  /// approaches, vg = (v_a - v_b).grad_a W_ab > 0 (v = u_hat/gamma, gt the tetrad kernel gradient;
+  /// vg is returned): the pair's heating Pi_ab vg >= 0 is the kinetic energy its force removes.
+  /// conduct: the heat particle a receives from b by the artificial conductivity, at fixed sigma
+  ///   2 kappa (alpha_a + alpha_b)/(2 alpha) v_c g (eps_b - eps_a) |gt| / (J sigma*_ab),
+  /// eps = e/sigma (the rest-frame energy per weight: T dS = d eps at fixed sigma and charges),
+  /// v_c = sqrt(|P_a - P_b|/w_ab) (w = e + P and sigma* the means of the pair), so that
+  /// d eps_a/dt = sum_b (nu_b/sigma*_ab) kappa alpha_ab v_c g (eps_b - eps_a) |grad W|: a diffusion of eps
+  /// with diffusivity ~ kappa v_c h, stable and positive in a step dt < h/v_c, that evens out the
+  /// jump of eps the particles' own S leaves where sigma* is smooth (SPH's contact error); b receives
+  /// the opposite. dx = x_a - x_b (coordinates), vel the coordinate velocities (D n).
+  /// signal: (alpha_a + alpha_b)/2 v_sig of an approaching pair (0 otherwise), for the time step.
+  double pair_dissipation(Index a, Index b, const double* dx, const double* gt, double tau, const double* vel,
+                          const double* const* uh, double& vg, double& conduct, double& signal) const {
+    const Index n = particles_.size();
+    const auto& P = particles_;
+    const ShockCapturingSettings& sc = settings_.sph.shock_capturing;
+    const double* alpha = shock_.data();
+    const double* cs = alpha + n;
+    const double* ws = alpha + 2 * n;
+    const double* spec = alpha + 3 * n;
+    double r2 = 0.0, wv = 0.0, wu = 0.0, g2 = 0.0;
+    vg = 0.0;
+    for (int k = 0; k < D; ++k) {
+      const double scale = k == kEta ? tau : 1.0;  // coordinate -> tetrad (eta: tau d eta)
+      const double d = dx[k] * scale, dv = (vel[k * n + a] - vel[k * n + b]) * scale;
+      r2 += d * d;
+      wv += dv * d;
+      wu += (uh[k][a] - uh[k][b]) * d;
+      vg += dv * gt[k];
+      g2 += gt[k] * gt[k];
+    }
+    conduct = 0.0;
+    if (sc.conductivity > 0.0) {
+      const double dp = std::fabs(P.pressure[a] - P.pressure[b]);
+      const double wab = P.energy_density[a] + P.pressure[a] + P.energy_density[b] + P.pressure[b];
+      const double vc = std::sqrt(2.0 * dp / wab);
+      // g = 4 eps_a eps_b/(eps_a + eps_b)^2 (1 for equal eps): a cold particle next to a hot one takes at
+      // most ~4 eps of its own per kernel crossing time, so its relative heating rate, which the explicit
+      // step of its velocity (heating at fixed momentum slows it) must resolve, stays ~ v_c/h
+      const double sum = spec[a] + spec[b];
+      const double g = 4.0 * spec[a] * spec[b] / (sum * sum);
+      conduct = 2.0 * sc.conductivity * (alpha[a] + alpha[b]) / sc.alpha * vc * g * (spec[b] - spec[a]) * std::sqrt(g2) /
+                (Geo::jacobian(tau) * (P.sigma_star[a] + P.sigma_star[b]));
+    }
+    signal = 0.0;
+    if (!(vg > 0.0) || !(wu < 0.0) || !(r2 > 0.0)) return 0.0;
+    const double inv_r = 1.0 / std::sqrt(r2);
+    const double vsig = cs[a] + cs[b] + sc.beta * std::fabs(wv) * inv_r;
+    signal = 0.5 * (alpha[a] + alpha[b]) * vsig;
+    return 0.125 * (alpha[a] + alpha[b]) * vsig * (-wu * inv_r) * (ws[a] + ws[b]);
+  }
+
+  /// The specific-entropy rate of particle a from the pair dissipation: the heating sum
+  /// H_a = sum_b nu_b (2 f_a Pi_ab vg_ab + conduct_ab) of the force pass, f_a = ws_a/(ws_a + ws_b) the
+  /// particle's share (by enthalpy: a cold particle hit by a hot one is not heated beyond what it
+  /// holds), (T_a/gamma_a) dS_a/dtau = (J/2) H_a, so that the work of the pair forces,
+  /// -J sum_pairs nu_a nu_b Pi_ab vg_ab, reappears as heat and the conducted heat leaves one
+  /// particle of the pair for the other.
+  double shock_entropy_rate(Index a, double J) const {
+    return 0.5 * J * particles_.gamma[a] * shock_[kShockHeat * particles_.size() + a] / particles_.temperature[a];
+  }
+
   /// (grad P)_a / sigma*_a = sum_b nu_b (P_a/sigma*_a^2 + P_b/sigma*_b^2) grad_a W_ab (pair pass 2,
-  /// with the kernel gradients stored by the density pass of the same state).
-  void pressure_gradient_pass(const double* y, double* dydt) {
+  /// with the kernel gradients stored by the density pass of the same state); with shock capturing
+  /// the pair viscosity Pi_ab joins the pair's pressure term and its heating sum is accumulated.
+  void pressure_gradient_pass(const double* y, double tau, double* dydt) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* pos[3];
@@ -1680,10 +1798,18 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
     const std::uint8_t* skip = rows_to_skip();
-    symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
+    const bool shock = shock_on_;
+    const double* alpha = shock ? shock_.data() : nullptr;
+    const double* ws = shock ? shock_.data() + 2 * n : nullptr;  // (e+P)/sigma*^2
+    const double* vel = L.position(dydt, 0);  // dx/dtau, from the density pass of this state
+    const double* uh[3];
+    for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
+    if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
+    const double inv_tau = 1.0 / tau;
+    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
-        double xa[D], sum[D];
+        double xa[D], sum[D], heat = 0.0, row_signal = 0.0;
         for (int k = 0; k < D; ++k) {
           xa[k] = pos[k][a];
           sum[k] = 0.0;
@@ -1694,7 +1820,18 @@ class Simulation final : public SimulationBase {
           double dx[D], grad[D];
           for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
           Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);  // stored by the density pass
-          const double qq = qa + q[b];
+          double qq = qa + q[b];
+          if (shock && alpha[a] + alpha[b] > 0.0) {
+            double gt[D], vg;
+            for (int k = 0; k < D; ++k) gt[k] = k == kEta ? grad[k] * inv_tau : grad[k];
+            double conduct, signal;
+            const double Pi = pair_dissipation(a, b, dx, gt, tau, vel, uh, vg, conduct, signal);
+            row_signal = std::max(row_signal, signal);
+            qq += Pi;
+            const double share = 2.0 * Pi * vg / (ws[a] + ws[b]);  // a takes ws_a/(ws_a + ws_b) of the heat
+            heat += nu[b] * (share * ws[a] + conduct);
+            acc[D][b] += nua * (share * ws[b] - conduct);
+          }
           const double c = nu[b] * qq, cb = nua * qq;
           for (int k = 0; k < D; ++k) {
             sum[k] += c * grad[k];
@@ -1702,6 +1839,10 @@ class Simulation final : public SimulationBase {
           }
         }
         for (int k = 0; k < D; ++k) acc[k][a] += sum[k];
+        if (shock) {
+          acc[D][a] += heat;
+          shock_[kShockSignal * n + a] = row_signal;  // row a only: this thread's (max over its half list)
+        }
       }
     });
   }
@@ -1723,10 +1864,17 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // acc_a^i += nu_b (Z_a + Z_b)^{ji} grad_j, acc_b^i -= nu_a (Z_a + Z_b)^{ji} grad_j
     const std::uint8_t* skip = rows_to_skip();
-    symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
+    const bool shock = shock_on_;
+    const double* alpha = shock ? shock_.data() : nullptr;
+    const double* ws = shock ? shock_.data() + 2 * n : nullptr;  // (e+P)/sigma*^2
+    const double* vel = L.position(dydt, 0);  // dx/dtau, from the density pass of this state
+    const double* uh[3];
+    for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
+    if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
+    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, double* const* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
-        double xa[D], sum[D], Za[D * D];
+        double xa[D], sum[D], Za[D * D], heat = 0.0, row_signal = 0.0;
         for (int k = 0; k < D; ++k) {
           xa[k] = pos[k][a];
           sum[k] = 0.0;
@@ -1746,6 +1894,15 @@ class Simulation final : public SimulationBase {
             for (int j = 0; j < D; ++j)
               for (int i = 0; i < D; ++i) f[i] += grad[j] * (Za[j * D + i] + Z[(j * D + i) * n + b]);
             const double nub = nu[b];
+            if (shock && alpha[a] + alpha[b] > 0.0) {  // the pair viscosity: an isotropic pair pressure
+              double vg, conduct, signal;
+              const double Pi = pair_dissipation(a, b, dx, grad, tau, vel, uh, vg, conduct, signal);
+              row_signal = std::max(row_signal, signal);
+              for (int i = 0; i < D; ++i) f[i] += Pi * grad[i];
+              const double share = 2.0 * Pi * vg / (ws[a] + ws[b]);  // a takes ws_a/(ws_a + ws_b) of the heat
+              heat += nub * (share * ws[a] + conduct);
+              acc[D][b] += nua * (share * ws[b] - conduct);
+            }
             for (int i = 0; i < D; ++i) {
               sum[i] += nub * f[i];
               acc[i][b] -= nua * f[i];
@@ -1753,6 +1910,10 @@ class Simulation final : public SimulationBase {
           }
         }
         for (int k = 0; k < D; ++k) acc[k][a] += sum[k];
+        if (shock) {
+          acc[D][a] += heat;
+          shock_[kShockSignal * n + a] = row_signal;  // row a only: this thread's (max over its half list)
+        }
       }
     });
   }
@@ -1863,6 +2024,7 @@ class Simulation final : public SimulationBase {
       viscous::ParticleState p = particle_state(a, y, tau);
       double src_dN[3] = {0.0, 0.0, 0.0};
       if (src) source_specific_rates(a, y, p.source_dS, src_dN);
+      if (shock_on_) p.source_dS += shock_entropy_rate(a, J);
       for (int X = 0; X < 3; ++X) p.source_dN[X] = src_dN[X];
       double Q[3], force[3] = {0, 0, 0};
       viscous::momentum(p, Q);
@@ -2288,8 +2450,8 @@ class Simulation final : public SimulationBase {
       if constexpr (Viscous) {
         if (shear) relax = std::min(relax, P.tau_pi[a]);
         if (bulk) relax = std::min(relax, P.tau_Pi[a]);
-        strain = std::max(strain, deformation_rate_of(a));
       }
+      if constexpr (Viscous) strain = std::max(strain, deformation_rate_of(a));
     }
     if constexpr (Charged)
       if (diffusion_)
@@ -2303,16 +2465,23 @@ class Simulation final : public SimulationBase {
     lim.deformation_rate = strain;
     return lim;
   }
-  /// Signal speed of particle a: (|v| + c_s)/(1 + |v| c_s) [c].
+  /// Signal speed of particle a: (|v| + c_s)/(1 + |v| c_s) [c]; with shock capturing at least the
+  /// pair viscosity's (alpha_a + alpha_b)/2 v_sig of its pairs in the last evaluation (the pair
+  /// viscosity is a diffusion at the rate ~ alpha v_sig/h: the CFL step resolves it).
   double signal_speed_of(const double* y, const StateLayout& L, Index a) const {
     double u2 = 0.0;
     for (int k = 0; k < D; ++k) u2 += L.u(y, k)[a] * L.u(y, k)[a];
     const double v = std::sqrt(u2) / particles_.gamma[a];
-    return eom::signal_speed(v, std::sqrt(particles_.sound_speed_squared[a]));
+    const double s = eom::signal_speed(v, std::sqrt(particles_.sound_speed_squared[a]));
+    return shock_ready() ? std::max(s, shock_[kShockSignal * particles_.size() + a]) : s;
   }
   /// Deformation rate in the fluid frame: max(|theta|, sqrt(sigma:sigma)) [1/fm].
   double deformation_rate_of(Index a) const {
     return std::max(std::abs(particles_.expansion_rate[a]), std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])));
+  }
+  /// The shock-capturing fields hold an evaluation of this particle set.
+  bool shock_ready() const {
+    return shock_on_ && shock_.size() == static_cast<std::size_t>(kShockFields) * static_cast<std::size_t>(particles_.size());
   }
   double diffusion_relaxation_time_of(Index a) const {
     double kappa[3][3], tau_V;
@@ -2331,9 +2500,10 @@ class Simulation final : public SimulationBase {
         if (lim.relaxation_particle < 0 && ((shear_on_ && particles_.tau_pi[a] == lim.relaxation_time) ||
                                             (bulk_on_ && particles_.tau_Pi[a] == lim.relaxation_time)))
           lim.relaxation_particle = user_index(a);
+      }
+      if constexpr (Viscous)
         if (lim.deformation_particle < 0 && deformation_rate_of(a) == lim.deformation_rate)
           lim.deformation_particle = user_index(a);
-      }
       if constexpr (Charged)
         if (diffusion_ && lim.relaxation_particle < 0 && diffusion_relaxation_time_of(a) == lim.relaxation_time)
           lim.relaxation_particle = user_index(a);
@@ -2552,11 +2722,18 @@ class Simulation final : public SimulationBase {
     a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
     a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
     a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
+    a.io(shock_);
   }
 
   Settings settings_;
   // hydro.shear / hydro.bulk on: read in the particle loops, so kept as flags (on() compares strings).
   bool shear_on_ = false, bulk_on_ = false;
+  bool shock_on_ = false;  ///< sph.shock_capturing.enabled
+  /// sph.shock_capturing: per particle [alpha_a | c_s | (e+P)/sigma*^2 | e/sigma | heating sum |
+  /// largest (alpha_a + alpha_b)/2 v_sig of the pairs of a's half list]
+  /// (kShockFields n) of the last evaluation (shock_switch_pass, then the force pass's pair sums).
+  static constexpr int kShockFields = 6, kShockHeat = 4, kShockSignal = 5;
+  std::vector<double> shock_;
   EquationOfState eos_;                         ///< closed-form uncharged EoS (when ceos_ is empty)
   std::optional<ChargedEquationOfState> ceos_;  ///< charged family, if the run uses one
   std::optional<SourceSet> sources_;            ///< source terms, if any (no source work otherwise)

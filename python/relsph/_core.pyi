@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BulkCoefficientSettings', 'BulkSettings', 'CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'DiffusionSettings', 'EngineError', 'EoSLadder', 'EoSSettings', 'FreezeoutSettings', 'HBARC', 'HydroSettings', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'RegulatorSettings', 'SPHSettings', 'Settings', 'ShearCoefficientSettings', 'ShearSettings', 'Simulation', 'TanhConformalEoS', 'TimeSettings', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
+__all__: list[str] = ['BulkCoefficientSettings', 'BulkSettings', 'CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'DiffusionSettings', 'EngineError', 'EoSLadder', 'EoSSettings', 'FreezeoutSettings', 'HBARC', 'HydroSettings', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'RegulatorSettings', 'SPHSettings', 'Settings', 'ShearCoefficientSettings', 'ShearSettings', 'ShockCapturingSettings', 'Simulation', 'TanhConformalEoS', 'TimeSettings', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
 class EngineError(RuntimeError):
     pass
 class ConformalEoS:
@@ -319,12 +319,44 @@ class EoSLadder:
     @property
     def tanh_conformal(self) -> TanhConformalEoS:
         ...
+class ShockCapturingSettings:
+    """
+    Engine settings of sph.shock_capturing.
+    """
+    enabled: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def alpha(self) -> float:
+        ...
+    @alpha.setter
+    def alpha(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def beta(self) -> float:
+        ...
+    @beta.setter
+    def beta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def conductivity(self) -> float:
+        ...
+    @conductivity.setter
+    def conductivity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def switch_threshold(self) -> float:
+        ...
+    @switch_threshold.setter
+    def switch_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class SPHSettings:
     """
     Engine settings of the sph section.
     """
     gradient_correction: bool
     gradient_deconvolution: bool
+    shock_capturing: ShockCapturingSettings
     sort_particles: bool
     def __init__(self) -> None:
         ...

@@ -32,6 +32,7 @@ __all__ = [
     "ConfigError",
     "RunConfig",
     "SPHConfig",
+    "ShockCapturingConfig",
     "TimeConfig",
     "OutputConfig",
     "EoSConfig",
@@ -343,6 +344,18 @@ IC_TYPES: dict[str, type[_ICBase]] = {
 # --------------------------------------------------------------------------- other sections
 
 
+class ShockCapturingConfig(_Section):
+    enabled: bool = Field(True, description="artificial viscosity at shocks (docs/physics.md, section 5.9)")
+    alpha: float = Field(1.0, gt=0, description="strength of the pair viscosity")
+    beta: float = Field(2.0, ge=0, description="signal speed c_s,a + c_s,b + beta |dv.e|")
+    switch_threshold: float = Field(
+        0.15, ge=0, description="compression rate, in c_s/h, at which the switch is alpha/2; 0 = alpha wherever compressed"
+    )
+    conductivity: float = Field(
+        0.0, ge=0, description="artificial conductivity kappa (diffusion of e/sigma, times the switch alpha_a/alpha); 0 = off"
+    )
+
+
 class SPHConfig(_Section):
     h: Optional[float] = Field(None, gt=0, description="fm; null -> 2 * spacing")
     h_eta: Optional[float] = Field(None, gt=0, description="null -> 2 * spacing_eta")
@@ -362,6 +375,7 @@ class SPHConfig(_Section):
         description="with gradient_correction: one van Cittert deconvolution step that removes the "
         "O(h^2) smoothing error of the corrected gradient (docs/validation.md)",
     )
+    shock_capturing: ShockCapturingConfig = Field(default_factory=ShockCapturingConfig)
 
     @model_validator(mode="after")
     def _deconvolution_needs_correction(self) -> "SPHConfig":

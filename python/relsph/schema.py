@@ -76,6 +76,15 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
     EngineField("sph.gradient_deconvolution", "sph.gradient_deconvolution", "",
                 "one van Cittert step on the corrected gradients"),
     EngineField("sph.sort_particles", "sph.sort_particles", "", "Morton order of the engine's storage"),
+    EngineField("sph.shock_capturing.enabled", "sph.shock_capturing.enabled", "",
+                "artificial viscosity at shocks (pair viscosity with a compression switch)"),
+    EngineField("sph.shock_capturing.alpha", "sph.shock_capturing.alpha", "", "strength of the pair viscosity"),
+    EngineField("sph.shock_capturing.beta", "sph.shock_capturing.beta", "",
+                "signal speed v_sig = c_s,a + c_s,b + beta |dv.e_ab|"),
+    EngineField("sph.shock_capturing.switch_threshold", "sph.shock_capturing.switch_threshold", "",
+                "compression rate (in c_s/h) at which the switch is alpha/2; 0 = alpha wherever compressed"),
+    EngineField("sph.shock_capturing.conductivity", "sph.shock_capturing.conductivity", "",
+                "artificial conductivity kappa (diffusion of e/sigma, times the switch alpha_a/alpha); 0 = off"),
     EngineField("time.dt", "time.dt", "fm/c", "fixed time step; 0 = adaptive", null=0.0),
     EngineField("time.cfl", "time.cfl", "", "adaptive dt = cfl min(h, tau h_eta) / max signal speed"),
     EngineField("time.dt_max", "time.dt_max", "fm/c", "cap on the adaptive step"),
@@ -151,7 +160,7 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
 
 #: The engine's settings classes and the section (engine path prefix) each holds.
 SETTINGS_CLASSES: dict[str, str] = {
-    "Settings": "", "SPHSettings": "sph.", "TimeSettings": "time.", "EoSSettings": "eos.",
+    "Settings": "", "SPHSettings": "sph.", "ShockCapturingSettings": "sph.shock_capturing.", "TimeSettings": "time.", "EoSSettings": "eos.",
     "HydroSettings": "hydro.", "DiffusionSettings": "hydro.diffusion.", "ShearSettings": "hydro.shear.",
     "ShearCoefficientSettings": "hydro.shear.coefficients.", "BulkSettings": "hydro.bulk.",
     "BulkCoefficientSettings": "hydro.bulk.coefficients.", "RegulatorSettings": "hydro.regulator.",

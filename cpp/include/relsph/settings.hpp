@@ -10,6 +10,20 @@
 
 namespace relsph {
 
+/// Artificial viscosity at shocks (docs/physics.md §5.9): a pair pressure
+/// Pi_ab = (alpha_ab/2) v_sig |(u_a - u_b).e_ab| (w_a/sigma*_a^2 + w_b/sigma*_b^2)/2 between approaching
+/// particles, with the kinetic energy it removes put into the pair's entropy (energy and momentum
+/// stay exactly conserved). alpha_a = alpha D_a^2/(D_a^2 + (switch_threshold c_s/h)^2) with the compression
+/// rate D_a = max(0, -div v): zero wherever the flow expands (Bjorken, Gubser). The optional
+/// artificial conductivity diffuses e/sigma between the particles of a compressed pair.
+struct ShockCapturingSettings {
+  bool enabled = true;
+  double alpha = 1.0;             ///< strength of the pair viscosity
+  double beta = 2.0;              ///< v_sig = c_s,a + c_s,b + beta |(v_a - v_b).e_ab|
+  double switch_threshold = 0.15;  ///< compression rate (in c_s/h) at which alpha_a = alpha/2; 0 = alpha wherever compressed
+  double conductivity = 0.0;      ///< artificial conductivity kappa (times the switch alpha_a/alpha); 0 = off
+};
+
 struct SPHSettings {
   double h = 0.1;      ///< [fm]; Cartesian: every axis
   double h_eta = 0.1;  ///< Milne only
@@ -22,6 +36,7 @@ struct SPHSettings {
   bool gradient_deconvolution = false;  ///< one van Cittert step on G (with gradient_correction)
   /// Morton order of the engine's storage; inputs and outputs keep the user's order.
   bool sort_particles = false;
+  ShockCapturingSettings shock_capturing;
 };
 
 struct TimeSettings {
