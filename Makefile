@@ -6,13 +6,17 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 APT_PACKAGES = build-essential cmake libeigen3-dev libgsl-dev python3 python3-dev python3-venv python3-pip
 
-.PHONY: demo test setup system-packages install benchmark clean
+.PHONY: demo test check setup system-packages install benchmark clean
 
 demo: install
 	$(VENV)/bin/relsph run input/gubser_ideal.yaml --output relsph_output.h5
 
 test: install
 	$(PY) -m pytest -q
+
+# The fast layers (tests/conftest.py): unit and io without the slow marks, under 2 minutes.
+check: install
+	$(PY) -m pytest -q -m "not slow" tests/unit tests/io
 
 setup: install
 

@@ -1,5 +1,5 @@
 """Energy budget of the 500 GeV di-jet in viscous (2+1)D Gubser flow run to freeze-out
-(tests/test_sources.py::test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout).
+(tests/physics/test_sources.py::test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout).
 
 Runs the test's configuration with one change at a time and prints the per-step energy balance
 (relsph.run.step_energy_balance) at a few times, its largest jumps, and, where the engine reports

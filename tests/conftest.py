@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import pytest
 
-from hydro_run import HydroRun, run_config
+# The layers: unit (seconds, no evolution beyond a few steps), physics (runs against analytic
+# solutions and stress states), io (files, CLI, exports, ensembles), examples (the shipped
+# inputs), cpp (the C++ unit tests through CMake/CTest). `make check` runs unit and io without
+# the slow marks; `make test` runs everything. Test modules of one layer import scenes from
+# another's (e.g. physics/test_stress.trento_event), so every layer is on the import path.
+LAYERS = ("unit", "physics", "io", "examples", "cpp")
+for _layer in LAYERS:
+    sys.path.insert(0, str(Path(__file__).resolve().parent / _layer))
+
+from hydro_run import HydroRun, run_config  # noqa: E402
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -45,7 +55,7 @@ def run_hydro(tmp_path: Path) -> Callable[..., HydroRun]:
 @pytest.fixture(scope="module")
 def families() -> dict[str, Any]:
     """Every EoS family of the library, with non-default parameters where they matter, and the
-    ladder (tests/test_eos_*.py)."""
+    ladder (tests/unit/test_eos_*.py)."""
     from relsph import _core
     from relsph.eos import make_eos
 

@@ -2539,7 +2539,7 @@ class Simulation final : public SimulationBase {
 
   /// Every member that changes during a run (the rest comes from the settings, the EoS and
   /// set_sources; scratch buffers are rebuilt by the next evaluation). A new state member must be
-  /// listed here: tests/test_checkpoint.py resumes each feature and compares bit for bit.
+  /// listed here: tests/io/test_checkpoint.py resumes each feature and compares bit for bit.
   template <class Archive>
   void serialize_state(Archive& a) {
     a.io(particles_), a.io(neighbours_), a.io(particle_id_);

@@ -1,4 +1,4 @@
-# The engine's C++ unit tests, a project of their own: tests/test_cpp_units.py configures it in
+# The engine's C++ unit tests, a project of their own: tests/cpp/test_cpp_units.py configures it in
 # a temporary folder (cmake -S cpp/tests -B ...), so that Eigen and OpenMP are found the way the
 # engine's build finds them, on any machine, and runs it with ctest.
 cmake_minimum_required(VERSION 3.18)

@@ -1,6 +1,6 @@
 // Unit tests of the source-term module (include/relsph/sources.hpp), built by cpp/tests/CMakeLists.txt:
 //   cmake -S cpp/tests -B build/cpp-tests && cmake --build build/cpp-tests && ctest --test-dir build/cpp-tests
-// (tests/test_cpp_units.py does this in pytest's temporary folder).
+// (tests/cpp/test_cpp_units.py does this in pytest's temporary folder).
 // Prints one line per check; exit status = number of failed checks (0: all passed).
 #include "relsph/parallel.hpp"
 

@@ -8,7 +8,7 @@ Two generated files describe the compiled engine ``relsph._core``:
   below followed by every constant, function, class, property and method of the stub with its
   signature and docstring (the bindings' docstrings), sorted by name.
 
-The chain is engine -> stub -> document: tests/test_core_stub.py regenerates the stub from the
+The chain is engine -> stub -> document: tests/unit/test_core_stub.py regenerates the stub from the
 engine and the document from the checked-in stub and compares both with the checked-in files.
 Regenerate both with ``python -m relsph._engine_api`` (``--check`` only compares).
 """
@@ -96,7 +96,7 @@ _INTRO = """\
 The compiled module `relsph._core` (C++17, pybind11) is private; the public API is the Python
 package. This page is the contract between the two sides. Everything below the introduction is
 generated from the bindings' signatures and docstrings, through the checked-in type stub
-`python/relsph/_core.pyi` (pybind11-stubgen); tests/test_core_stub.py keeps the stub equal to the
+`python/relsph/_core.pyi` (pybind11-stubgen); tests/unit/test_core_stub.py keeps the stub equal to the
 built engine and this page equal to the stub.
 
 - **Units.** Quantities crossing the interface are in physical units: GeV, GeV/fm³, 1/fm³, fm,

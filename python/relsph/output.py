@@ -74,7 +74,7 @@ class Entry:
 # ----------------------------------------------------------------------------------------------
 # THE table of names and units. The tables in docs/formats.md are generated from it:
 #   python -c "from relsph.output import formats_tables_markdown as f; print(f(), end='')"
-# and tests/test_output.py checks that the file matches.
+# and tests/io/test_output.py checks that the file matches.
 
 #: Per-column units of ``position`` are geometry dependent, see :func:`position_units`.
 POSITION_UNITS_NOTE = "per column: fm for x, y, z; 1 for eta_s (e.g. `fm, fm, 1`)"

@@ -5,7 +5,7 @@ The engine's settings (cpp/include/relsph/settings.hpp) are nested like the YAML
 carry the configuration's names, so ``hydro.shear.eta_over_s`` in a YAML file is
 ``settings.hydro.shear.eta_over_s`` in the engine. This table is the only place that says how a
 configuration becomes engine settings: :func:`make_settings` is a loop over it,
-docs/engine_api.md's settings table is generated from it, and tests/test_schema.py checks it
+docs/engine_api.md's settings table is generated from it, and tests/unit/test_schema.py checks it
 against both sides — every engine field has exactly one row, every key exists in the pydantic
 models (python/relsph/config.py, which own the defaults, types and ranges), every C++ default
 equals the configuration's default, and docs/config.md gives every key the unit stated here.

@@ -2,7 +2,7 @@
 /// Engine settings: nested structs that mirror the sections of the YAML configuration, with the
 /// configuration's names (sph.h here is `sph.h` there). The table that maps every field to its
 /// configuration key, unit and meaning is python/relsph/schema.py (docs/engine_api.md is
-/// generated from it); tests/test_schema.py checks that the two agree field for field and that
+/// generated from it); tests/unit/test_schema.py checks that the two agree field for field and that
 /// every default below equals the configuration's default. Units: fm, fm/c, GeV; slopes in
 /// 1/GeV; h_eta dimensionless. Validated by the factory (src/factory.cpp).
 #include <string>

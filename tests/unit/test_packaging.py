@@ -12,7 +12,7 @@ import pytest
 import relsph
 from relsph.units import HBARC
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_hbarc_is_the_engines() -> None:

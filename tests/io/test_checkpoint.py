@@ -106,6 +106,7 @@ def assert_identical(a: Path, b: Path) -> None:
         assert va.shape == vb.shape and (np.array_equal(va, vb) or va.tobytes() == vb.tobytes()), key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make", [gubser_freezeout, viscous_jet], ids=["gubser_freezeout", "viscous_jet"])
 def test_resume_after_kill_is_bit_identical(tmp_path: Path, make: Any) -> None:
     config = make()
@@ -129,6 +130,7 @@ def test_resume_after_kill_is_bit_identical(tmp_path: Path, make: Any) -> None:
     assert_identical(whole / "run.h5", killed / "run.h5")
 
 
+@pytest.mark.slow
 def test_kill_during_a_checkpoint_write_keeps_the_previous_one(tmp_path: Path) -> None:
     config = gubser_freezeout()
     (tmp_path / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
@@ -147,6 +149,7 @@ def test_kill_during_a_checkpoint_write_keeps_the_previous_one(tmp_path: Path) -
     assert_identical(whole, tmp_path / "run.h5")
 
 
+@pytest.mark.slow
 def test_resume_errors(tmp_path: Path) -> None:
     config = gubser_freezeout()
     path = tmp_path / "c.yaml"

@@ -27,10 +27,11 @@ DOCUMENTED = 153.4
 def test_the_documented_ratio() -> None:
     # 11335 / ((1601 + 1294) / 2): Hanus et al. dS/dy over ALICE's 0-10 % dN_ch/deta at 2.76 TeV
     assert ENTROPY_PER_CHARGED == pytest.approx(7.831, abs=5e-4)
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "initial_conditions.md").read_text(encoding="utf-8")
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "initial_conditions.md").read_text(encoding="utf-8")
     assert "S/N_ch = 7.83" in doc and "1943" in doc and f"normalisation = {DOCUMENTED}" in doc
 
 
+@pytest.mark.slow
 def test_calibrated_events_hit_the_target_on_an_independent_sample(tmp_path: Path) -> None:
     """The normalisation from sample A makes an independent sample B, read back through the
     TRENTo reader as particles, give the target initial dS/deta within the statistical error."""

@@ -1,6 +1,6 @@
 """Free streaming of the other (2+1)D grid inputs (initial_conditions.free_streaming on ``type:
 file`` npz/HDF5 grids and ICCING files; relsph.ic.free_streaming.free_stream_lattice) against the
-Gaussian closed form of tests/test_free_streaming.py, and the one-line errors where it cannot
+Gaussian closed form of tests/physics/test_free_streaming.py, and the one-line errors where it cannot
 apply (CCAKE hydro states, (3+1)D grids, entropy grids, grids not centred on x = y = 0)."""
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ import yaml
 
 from relsph.output import read_output
 
-INPUT = Path(__file__).resolve().parents[1] / "input"
+INPUT = Path(__file__).resolve().parents[2] / "input"
 
 
 def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:

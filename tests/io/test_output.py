@@ -36,7 +36,7 @@ from relsph.run import (
     run_simulation,
 )
 
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 def tiny_gubser(tmp_path: Path, **time: Any) -> Any:

@@ -6,7 +6,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
 # A string literal that starts with a machine-specific absolute folder.
 MACHINE_PATH = re.compile(r"""["'](/(?:tmp|work|root|home|scratch|mnt|Users)/[^"']*)["']""")
 SCANNED = ("tests", "cpp", "python", "input")
@@ -32,6 +34,7 @@ def test_no_machine_paths_in_sources() -> None:
     assert not found, "machine-specific paths:\n" + "\n".join(found)
 
 
+@pytest.mark.slow
 def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
     """A lattice-EoS run, a check and a plot with a home directory that does not exist: every file
     relsph writes lands in the run folder or the given cache and temporary folders."""
@@ -99,3 +102,14 @@ def test_cli_environment_carries_the_session_folders() -> None:
     for var in ("RELSPH_CACHE_DIR", "TMPDIR", "MPLCONFIGDIR", "XDG_CACHE_HOME"):
         assert env[var] == os.environ[var] and Path(env[var]).is_dir()
     assert env["OMP_NUM_THREADS"] == "1" and env["EXTRA"] == "1"
+
+
+def test_every_test_module_is_in_a_layer() -> None:
+    """tests/LAYER/test_*.py only (conftest.LAYERS): `make check` selects layers by folder, so a
+    module at tests/ itself, or in a folder of its own, would be run by neither or only by one."""
+    from conftest import LAYERS
+
+    modules = sorted((ROOT / "tests").rglob("test_*.py"))
+    outside = [str(p.relative_to(ROOT)) for p in modules if p.parent.parent != ROOT / "tests" or p.parent.name not in LAYERS]
+    assert modules and not outside, outside
+    assert {p.parent.name for p in modules} == set(LAYERS)

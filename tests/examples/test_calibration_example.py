@@ -12,7 +12,7 @@ from hydro_run import example_overrides
 from relsph.analysis.calibration import ALICE_PBPB_5020_0_5, ENTROPY_PER_CHARGED, energy_normalisation
 from relsph.config import load_config
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "input" / "trento_event.yaml"
 DOC = (ROOT / "docs" / "initial_conditions.md").read_text(encoding="utf-8")
 

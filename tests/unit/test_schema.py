@@ -14,7 +14,7 @@ from pydantic import BaseModel
 from relsph import _core, schema
 from relsph.config import RunConfig, config_from_dict
 
-DOC = (Path(__file__).resolve().parents[1] / "docs" / "config.md").read_text(encoding="utf-8")
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "config.md").read_text(encoding="utf-8")
 
 
 def engine_leaves(obj: Any, prefix: str = "") -> dict[str, Any]:
@@ -172,5 +172,5 @@ def test_config_doc_gives_the_table_unit(row: schema.EngineField) -> None:
 
 
 def test_engine_api_lists_the_table() -> None:
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "engine_api.md").read_text(encoding="utf-8")
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "engine_api.md").read_text(encoding="utf-8")
     assert schema.settings_table() in doc

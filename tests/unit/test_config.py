@@ -49,7 +49,7 @@ from relsph.config import (
     yaml_load,
 )
 
-INPUT = Path(__file__).resolve().parents[1] / "input"
+INPUT = Path(__file__).resolve().parents[2] / "input"
 EXAMPLES = sorted(INPUT.glob("*.yaml"))
 
 
@@ -586,7 +586,7 @@ def test_round_trip_property(
 # ------------------------------------------------------------------------------ docs
 
 
-DOC = (Path(__file__).resolve().parents[1] / "docs" / "config.md").read_text(encoding="utf-8")
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "config.md").read_text(encoding="utf-8")
 
 
 def doc_section(heading: str) -> str:

@@ -81,6 +81,7 @@ def complex_e2(ev) -> complex:  # ε2 e^{2iΦ} about the centroid, from the stor
     return complex(np.sum(t * z**2) / np.sum(t * abs(z) ** 2))
 
 
+@pytest.mark.slow
 def test_head_on_collisions_are_symmetric_and_eccentricity_rises_with_b() -> None:
     """b = 0: no preferred direction, <ε2 e^{2iΦ}> ≈ 0; at b > 0 the overlap is elongated along
     y (Re ε2 e^{2iΦ} < 0) and |ε2| grows with b."""
@@ -96,6 +97,7 @@ def test_head_on_collisions_are_symmetric_and_eccentricity_rises_with_b() -> Non
         assert abs(np.sum(ev.grid.sum(axis=0) * xs) / ev.grid.sum()) < 0.5
 
 
+@pytest.mark.slow
 def test_participants_match_published_glauber() -> None:
     """0-5 % Pb+Pb at 2.76 TeV (σ_NN = 6.4 fm^2, b in 0-3.5 fm): <Npart> = 382.7 ± 3.0 in the
     ALICE Glauber calculation with a sharp b cut (PRC 88 (2013) 044909); 100 events here."""

@@ -70,6 +70,7 @@ def test_non_positive_entropy_on_a_lumpy_navier_stokes_start(tmp_path: Path) -> 
     np.testing.assert_allclose(nb["q"], np.linalg.norm(first["position"][nb["index"]] - first["position"][5], axis=1) / h)
 
 
+@pytest.mark.slow
 def test_failure_after_steps_keeps_the_state_before_the_failing_step(tmp_path: Path) -> None:
     """The same event with a buffer of cutoff-density particles, eta/s = 0.2 from pi = 0: near
     tau = 0.7 fm/c the buffer's Knudsen numbers reach ~1e8 and the run ends in a collapse of the

@@ -1,8 +1,8 @@
 """Source terms: jets depositing energy, momentum and charge into the fluid
 (docs/physics.md §2, §8; docs/sources.md).
 
-- the engine's own module is checked by the C++ unit test cpp/tests/test_sources.cpp
-  (built and run by tests/test_cpp_units.py);
+- the engine's own module is checked by the C++ unit test cpp/tests/physics/test_sources.cpp
+  (built and run by tests/cpp/test_cpp_units.py);
 - bookkeeping through the whole engine: what the jets lose is what the fluid receives (to
   round-off, every snapshot), and the fluid's energy change (source on minus off) equals the
   deposit to 1e-3, converging at the integrator's order, in a static medium (Cartesian) and in

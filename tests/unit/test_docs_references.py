@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PHYSICS = ROOT / "docs" / "physics.md"
 SCANNED_DIRS = ("cpp", "python", "docs", "tests", "benchmarks", "input")
 SCANNED_FILES = ("README.md",)

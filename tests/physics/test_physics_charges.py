@@ -26,7 +26,7 @@ from hydro_run import HydroRun, run_config
 from relsph.config import ConfigError, config_from_dict, load_config
 from relsph.run import RunError, format_summary
 
-INPUT = Path(__file__).resolve().parents[1] / "input"
+INPUT = Path(__file__).resolve().parents[2] / "input"
 Array = np.ndarray
 
 

@@ -213,7 +213,7 @@ def relsph_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 
 
 def test_combination_not_built_is_a_config_error(tmp_path: Path) -> None:
-    """(2+1)D Cartesian viscous hydro with charges is not built into the engine (tests/test_factory.py).
+    """(2+1)D Cartesian viscous hydro with charges is not built into the engine (tests/unit/test_factory.py).
     It used to pass `relsph check` and fail only in `relsph run` with exit 1 ("failure during the
     run"); now both refuse it with exit 2 and one line naming the keys, before any output."""
     cfg = {

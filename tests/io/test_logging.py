@@ -12,7 +12,7 @@ import pytest
 from relsph.run import RATE_WINDOW, ProgressBar
 from test_cli import assert_one_line_error, relsph, tiny_bjorken, write_yaml
 
-PACKAGE = Path(__file__).resolve().parents[1] / "python" / "relsph"
+PACKAGE = Path(__file__).resolve().parents[2] / "python" / "relsph"
 
 
 class Clock:

@@ -13,7 +13,7 @@ from relsph.run import run_simulation
 
 from hydro_run import example_overrides
 
-INPUT = Path(__file__).resolve().parents[1] / "input"
+INPUT = Path(__file__).resolve().parents[2] / "input"
 EXAMPLES = sorted(INPUT.glob("*.yaml"))
 EXPECTED = {
     "bjorken_ideal.yaml",

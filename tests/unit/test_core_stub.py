@@ -16,7 +16,7 @@ import pytest
 
 from relsph import _core, _engine_api
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 STUB = ROOT / "python" / "relsph" / "_core.pyi"
 DOCS = ROOT / "docs" / "engine_api.md"
 REGENERATE = "run: python -m relsph._engine_api"
@@ -105,6 +105,7 @@ def test_docs_engine_api_lists_every_member_sorted() -> None:
     assert f"| `HBARC` | `float = {_core.HBARC}` |" in text
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy is not installed (pip install -e .[test])")
 def test_stub_passes_mypy_strict(tmp_path: Path) -> None:
     from mypy import api
