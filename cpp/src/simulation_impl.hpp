@@ -31,6 +31,7 @@
 #include "relsph/integrator.hpp"
 #include "relsph/kernel.hpp"
 #include "relsph/neighbours.hpp"
+#include "relsph/pair_loop.hpp"
 #include "relsph/transport.hpp"
 #include "relsph/state_archive.hpp"
 #include "relsph/units.hpp"
@@ -528,7 +529,8 @@ class Simulation final : public SimulationBase {
     add("particles.acceleration", P.acceleration);
     m.emplace_back("neighbours.list", static_cast<double>(neighbours_.list_bytes()));
     m.emplace_back("neighbours.build_scratch", static_cast<double>(neighbours_.bytes() - neighbours_.list_bytes()));
-    add("pair_buffers.pair_buffers", pair_buffers_);
+    add("pair_buffers.pair_buffers", pair_loop_.buffer());
+    add("pair_buffers.work_terms", work_terms_);
     add("freezeout.previous_criterion", previous_criterion_);
     add("freezeout.previous", previous_);
     add("freezeout.frozen", frozen_);
@@ -653,12 +655,10 @@ class Simulation final : public SimulationBase {
 
   /// A symmetric pair pass over the half list: body(lo, hi, acc) visits the rows a in [lo, hi)
   /// and adds each pair's contributions to acc[f][a] and acc[f][b] (b > a) for the `fields`
-  /// output arrays out[f] (n values each), which hold the sums afterwards. One thread writes
-  /// straight into out. Several threads each accumulate into a private buffer (allocated once,
-  /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
-  /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
-  /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 30;
+  /// output arrays out[f] (n values each), which hold the sums afterwards. The rows run in
+  /// chunks fixed by the particle set, each into its own buffer, summed in chunk order
+  /// (cpp/include/relsph/pair_loop.hpp): the same bits for any thread count, no atomics.
+  static constexpr int kMaxPairFields = PairLoop::kMaxFields;
 
   /// Pairs are evaluated in blocks of a row: the separations are gathered, then the kernel of
   /// the whole block is computed in one branch-free, vectorised loop (two pairs per sqrt and
@@ -689,33 +689,8 @@ class Simulation final : public SimulationBase {
   template <class Body>
   void symmetric_pass(int fields, double* const* out, Body&& body) {
     const Index n = particles_.size();
-#pragma omp parallel if (n > kParallelMin)
-    {
-      const int nt = omp_get_num_threads(), t = omp_get_thread_num();
-      if (nt == 1) {
-        for (int f = 0; f < fields; ++f) std::fill(out[f], out[f] + n, 0.0);
-        body(Index(0), n, out);
-      } else {
-        const Index lo = n * t / nt, hi = n * (t + 1) / nt;
-        const std::size_t need = static_cast<std::size_t>(nt) * fields * n;
-#pragma omp single
-        if (pair_buffers_.size() < need) pair_buffers_.resize(need);
-        // (implicit barrier: the buffer is in place for every thread)
-        double* acc[kMaxPairFields] = {};
-        for (int f = 0; f < fields; ++f) {
-          acc[f] = pair_buffers_.data() + (static_cast<std::size_t>(t) * fields + f) * n;
-          std::fill(acc[f] + lo, acc[f] + n, 0.0);
-        }
-        body(lo, hi, acc);
-#pragma omp barrier
-        for (int f = 0; f < fields; ++f)
-          for (Index i = lo; i < hi; ++i) {
-            double sum = 0.0;
-            for (int q = 0; q <= t; ++q) sum += pair_buffers_[(static_cast<std::size_t>(q) * fields + f) * n + i];
-            out[f][i] = sum;
-          }
-      }
-    }
+    pair_loop_.plan(n, neighbours_.offsets(), neighbours_.indices(), neighbours_.builds());
+    pair_loop_.run(n, fields, out, std::forward<Body>(body));
   }
 
   /// Derived quantities of the state in the state vector at the current time. Viscous runs
@@ -1609,8 +1584,10 @@ class Simulation final : public SimulationBase {
     double* dS = L.specific_entropy(dydt);
     const auto& P = particles_;
     const bool src = sources_.has_value() || diffusion_;
-    double work_rate = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
+    // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
+    // any thread count; dead particles do no work).
+    work_terms_.assign(static_cast<std::size_t>(n), 0.0);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
         free_streaming_rates(a, y, tau, dydt);
@@ -1657,9 +1634,11 @@ class Simulation final : public SimulationBase {
         double ue2 = 0.0;
         if constexpr (kEta >= 0) ue2 = u[kEta] * u[kEta];
         const double sigma = P.sigma_star[a] / (J * g);
-        work_rate += P.weight[a] * (w * sigma * ue2 + P.pressure[a]) / P.sigma_star[a];
+        work_terms_[a] = P.weight[a] * (w * sigma * ue2 + P.pressure[a]) / P.sigma_star[a];
       }
     }
+    double work_rate = 0.0;
+    for (const double term : work_terms_) work_rate += term;
     L.globals(dydt)[kLongitudinalWork] = work_rate;
   }
 
@@ -1853,8 +1832,10 @@ class Simulation final : public SimulationBase {
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
     const bool src = sources_.has_value() || diffusion_;
-    double work_rate = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
+    // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
+    // any thread count; dead particles do no work).
+    work_terms_.assign(static_cast<std::size_t>(n), 0.0);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
         free_streaming_rates(a, y, tau, dydt);
@@ -1893,9 +1874,11 @@ class Simulation final : public SimulationBase {
         double pi[4][4] = {};
         if (p.shear) viscous::reconstruct_shear<double>(p.u, p.p5, pi);
         const double t33 = (p.e + p.P + p.Pi) * p.u[3] * p.u[3] + p.P + p.Pi + pi[3][3];
-        work_rate += P.weight[a] * t33 / p.sigma_star;
+        work_terms_[a] = P.weight[a] * t33 / p.sigma_star;
       }
     }
+    double work_rate = 0.0;
+    for (const double term : work_terms_) work_rate += term;
     L.globals(dydt)[kLongitudinalWork] = work_rate;
   }
 
@@ -2428,6 +2411,7 @@ class Simulation final : public SimulationBase {
     if (state == nullptr) throw Error("restore: the saved state is of another kind of simulation");
     if (state != this) *this = *state;
     coordinate_velocity_ = nullptr;  // pointed into the other object's rates buffer
+    pair_loop_.invalidate();
   }
 
   std::string save_state() const override {
@@ -2444,6 +2428,7 @@ class Simulation final : public SimulationBase {
     serialize_state(r);
     if (!r.done()) throw Error("checkpoint: the saved state has trailing bytes (corrupt, or another build)");
     coordinate_velocity_ = nullptr;
+    pair_loop_.invalidate();
   }
 
   StepLimits step_limits() const override {
@@ -2580,7 +2565,8 @@ class Simulation final : public SimulationBase {
   /// the force pass of the same state (viscous runs recompute them instead, see density_pass).
   std::vector<double> pair_factors_;
   std::vector<std::int32_t> particle_id_;  ///< sph.sort_particles: user index of each engine particle
-  std::vector<double> pair_buffers_;  ///< per-thread accumulators of the symmetric pair passes (> 1 thread)
+  PairLoop pair_loop_;  ///< chunks and buffers of the symmetric pair passes
+  std::vector<double> work_terms_;  ///< per-particle longitudinal work rates of one evaluation
   RungeKutta integrator_;
   FreezeoutCriterion criterion_;
   NeighbourList neighbours_;

@@ -34,3 +34,4 @@ function(relsph_unit_test name)
 endfunction()
 
 relsph_unit_test(test_sources ${RELSPH_CPP}/src/sources.cpp)
+relsph_unit_test(test_pair_loop)

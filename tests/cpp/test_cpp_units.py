@@ -48,7 +48,9 @@ def test_every_unit_test_is_built() -> None:
 @pytest.mark.parametrize("name", unit_tests())
 def test_cpp_unit(cpp_build: tuple[str, str, Path], name: str, variant: str) -> None:
     """test_sources: weights sum to 1 (1e-14), totals = loss (1e-12), loss rate, deposition
-    directions, slab factor, switches, deposit windows, validation messages."""
+    directions, slab factor, switches, deposit windows, validation messages. test_pair_loop: the
+    chunked pair sums equal a brute-force pair sum (1e-13) and are the same bits for 1, 2, 3, 4
+    and 7 threads, in a spatial and a random particle order."""
     cmake, ctest, build = cpp_build
     target = f"{name}_{variant}"
     _run([cmake, "--build", str(build), "--target", target])

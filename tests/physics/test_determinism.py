@@ -1,7 +1,6 @@
-"""Determinism of the thread-parallel engine (docs/validation.md, "Determinism"): two runs with
-the same thread count are bit-identical; 1 and 2 threads agree to round-off (the per-thread
-accumulation buffers of the pair passes are reduced in a fixed order, but that order depends on
-the number of threads)."""
+"""Determinism of the thread-parallel engine (docs/validation.md, "Determinism and threads"): runs
+are bit-identical whatever the thread count, since the pair passes sum in chunks fixed by the
+particle set (cpp/include/relsph/pair_loop.hpp) and every other sum runs in particle order."""
 
 from __future__ import annotations
 
@@ -34,7 +33,7 @@ def viscous_gubser(threads: int) -> dict[str, Any]:
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, HydroRun]:
     folder: Path = tmp_path_factory.mktemp("determinism")
-    return {tag: run_config(viscous_gubser(int(tag[0])), folder / f"{tag}.h5") for tag in ("2a", "2b", "1a")}
+    return {tag: run_config(viscous_gubser(int(tag[0])), folder / f"{tag}.h5") for tag in ("2a", "2b", "1a", "3a")}
 
 
 def field_differences(a: HydroRun, b: HydroRun) -> dict[str, float]:
@@ -63,15 +62,13 @@ def test_same_thread_count_is_bit_identical(runs: dict[str, HydroRun]) -> None:
 
 
 @pytest.mark.slow
-def test_one_and_two_threads_agree_to_round_off(runs: dict[str, HydroRun]) -> None:
-    """1 vs 2 threads: the same steps, fields equal to round-off but not bitwise. Measured (this
-    case, 10 steps): max |diff| / max |field| 3.2e-15 (shear_stress), 1.8e-15 (energy_density),
-    1.0e-15 (u), 1.6e-16 (position); the totals (energy, entropy) identical."""
-    one, two = runs["1a"], runs["2a"]
-    assert one.result.threads == 1 and one.result.steps == two.result.steps
-    diff = field_differences(one, two)
-    assert max(diff.values()) < 1e-12, diff
-    assert diff["shear_stress"] > 0.0 or diff["energy_density"] > 0.0  # different summation order
-    e1, e2 = one.conservation["energy"], two.conservation["energy"]
-    np.testing.assert_allclose(e1, e2, rtol=1e-13)
-    np.testing.assert_allclose(one.conservation["entropy"], two.conservation["entropy"], rtol=1e-13)
+def test_thread_count_does_not_change_a_bit(runs: dict[str, HydroRun]) -> None:
+    """1, 2 and 3 threads (more threads than the machine's 2 cores included): every dataset of
+    every snapshot and every conservation row identical."""
+    for tag in ("1a", "3a"):
+        other, two = runs[tag], runs["2a"]
+        assert other.result.threads == int(tag[0]) and other.result.steps == two.result.steps
+        diff = field_differences(other, two)
+        assert max(diff.values()) == 0.0, (tag, {k: v for k, v in diff.items() if v})
+        for key in two.conservation:
+            assert np.array_equal(other.conservation[key], two.conservation[key]), (tag, key)
