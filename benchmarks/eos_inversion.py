@@ -12,6 +12,17 @@ hydro step sees). The same cold and warm for from_entropy_densities (the engine'
 inverts (s, n) per particle with the previous (T, mu) as the guess), and the forward evaluation
 from_temperature_mu. Times are the best of --repeat calls through the vectorised binding (the
 Python overhead per call is included but negligible for 20000 points).
+
+    python benchmarks/eos_inversion.py --solvers [--points 4000] [--repeat 5]
+                                       [--output benchmarks/results/eos_inversion_solvers.json]
+
+compares the iterative solvers (docs/eos.md "Root finding") on the lattice ladder (lattice for
+mu_B/T <= 2.5, tanh_conformal beyond): Newton vs GSL's hybridsj, alone (newton_only, gsl_only)
+and as the first solver of the chain (newton, gsl), at mu_B/T = 0 ... 5 with T uniform in
+[0.1, 0.5] GeV; cold (the family's seed) and warm (1 % changed densities, the previous solution
+as the guess), from (e, n) and from (s, n). The solvers alternate call by call (A/B
+interleaved) within each repeat; times are the best repeat. Failure = status != ok; the
+agreement is the largest |T_gsl/T_newton - 1| where both converged.
 """
 
 from __future__ import annotations
@@ -41,8 +52,13 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "eos_inversion.json")
+    parser.add_argument("--solvers", action="store_true", help="Newton vs GSL hybridsj on the ladder (A/B interleaved)")
     args = parser.parse_args(argv)
     os.environ["OMP_NUM_THREADS"] = str(args.threads)  # before the engine is loaded
+    if args.solvers:
+        if args.output == parser.get_default("output"):
+            args.output = args.output.with_name("eos_inversion_solvers.json")
+        return solvers(args)
 
     import numpy as np
 
@@ -132,6 +148,79 @@ def main(argv=None) -> int:
     args.output.write_text(json.dumps(record, indent=2) + "\n")
     print(f"wrote {args.output}")
     return 0
+
+
+def solvers(args) -> int:
+    import numpy as np
+
+    from relsph import _core
+    from relsph.eos import load_table
+
+    table = load_table()
+    methods = ("newton_only", "gsl_only", "newton", "gsl")
+    ladders = {m: _core.EoSLadder(_core.LatticeEoS(table, solver=m)) for m in methods}
+    rng = np.random.default_rng(2024)
+    results: dict = {}
+    for r in (0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 5.0):
+        T = rng.uniform(0.1, 0.5, args.points)
+        mu = r * T
+        fwd = ladders["newton"].from_temperature_mu(T, mu)
+        e, s, nB = fwd["energy_density"], fwd["entropy_density"], fwd["n_B"]
+        guess = np.column_stack([T, mu, np.zeros_like(T), np.zeros_like(T)])
+        cases = {
+            "e_cold": lambda L: L.from_densities(e, nB),
+            "e_warm": lambda L: L.from_densities(1.01 * e, 1.01 * nB, guess=guess),
+            "s_cold": lambda L: L.from_entropy_densities(s, nB),
+            "s_warm": lambda L: L.from_entropy_densities(1.01 * s, 1.01 * nB, guess=guess),
+        }
+        row: dict = {"rung_counts": np.bincount(fwd_rungs(ladders["newton"], T, mu), minlength=4).tolist()}
+        for case, call in cases.items():
+            best = {m: np.inf for m in methods}
+            out: dict = {}
+            for _ in range(args.repeat):
+                for m in methods:  # interleaved: each repeat times every solver once, in turn
+                    t0 = time.perf_counter()
+                    out[m] = call(ladders[m])
+                    best[m] = min(best[m], time.perf_counter() - t0)
+            entry = {}
+            for m in methods:
+                ok = out[m]["status"] == 0
+                entry[m] = {
+                    "us_per_inversion": 1e6 * best[m] / args.points,
+                    "failure_fraction": float(1.0 - ok.mean()),
+                    "mean_evaluations": float(out[m]["iterations"].mean()),
+                }
+            for a, b in (("newton_only", "gsl_only"), ("newton", "gsl")):
+                both = (out[a]["status"] == 0) & (out[b]["status"] == 0)
+                dT = np.abs(out[b]["temperature"][both] / out[a]["temperature"][both] - 1.0)
+                entry[f"{a}_vs_{b}_max_dT"] = float(dT.max()) if dT.size else None
+            row[case] = entry
+            print(
+                f"mu_B/T {r:3.1f} {case:7s} "
+                + "  ".join(f"{m} {entry[m]['us_per_inversion']:6.2f} us fail {entry[m]['failure_fraction']:.4f}" for m in methods)
+                + f"  max|dT/T| {entry['newton_only_vs_gsl_only_max_dT']}"
+            )
+        results[f"{r:g}"] = row
+    record = {
+        "benchmark": "eos_inversion_solvers",
+        "threads": args.threads,
+        "points_per_mu_over_T": args.points,
+        "repeat": args.repeat,
+        "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
+        "python": sys.version.split()[0],
+        "date": time.strftime("%Y-%m-%d"),
+        "results": results,
+    }
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps(record, indent=2) + "\n")
+    print(f"wrote {args.output}")
+    return 0
+
+
+def fwd_rungs(ladder, T, mu):
+    """Which rung serves each (T, mu_B) point (the ladder's from_densities at its own e, n)."""
+    fwd = ladder.from_temperature_mu(T, mu)
+    return ladder.from_densities(fwd["energy_density"], fwd["n_B"])["rung"]
 
 
 if __name__ == "__main__":

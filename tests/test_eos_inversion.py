@@ -177,6 +177,7 @@ def test_in_domain_edges(families):
     T = 0.2
     lim = lattice.mu_over_T_max * T
     assert lattice.in_domain(T, 0.99 * lim) and not lattice.in_domain(T, 1.01 * lim)
-    assert not lattice.in_domain(0.029, 0.0) and not lattice.in_domain(0.81, 0.0)
+    assert lattice.in_domain(0.029, 0.0)  # the HRG part of the table reaches down to 10 MeV
+    assert not lattice.in_domain(0.0099, 0.0) and not lattice.in_domain(0.81, 0.0)
     # below the switching window: the Bose series needs |mu_Q| < m_pi
     assert lattice.in_domain(0.1, 0.0, 0.0, 0.13) and not lattice.in_domain(0.1, 0.0, 0.0, 0.15)

@@ -512,21 +512,21 @@ def lattice_eos() -> dict[str, Any]:
     return {"lattice": lattice, "ladder": _core.EoSLadder(lattice)}
 
 
-@pytest.mark.parametrize("mu_over_T, energy", [(3.0, 3.84e-3), (5.0, 2.38e-3)])
-def test_lattice_at_large_mu_B(lattice_eos: dict[str, Any], mu_over_T: float, energy: float) -> None:
+@pytest.mark.parametrize("mu_over_T", [3.0, 5.0])
+def test_lattice_at_large_mu_B(lattice_eos: dict[str, Any], mu_over_T: float) -> None:
     """mu_B/T = 3 and 5 (beyond the Taylor series' trusted 2.5) at T0 = 200 MeV with the fallback
-    ladder (eos.fallback: true): the run ends, baryon number is exact, 29 of 41 particles end on
-    the tanh_conformal rung. Energy + work changes by 3.8e-3 / 2.4e-3 -- 40 / 24 times the 1.0e-4
-    of the same flow at mu_B = 0 on the lattice alone: the rungs join continuously in T only at
-    T_match, so a particle that changes rung changes its e at fixed (s, n_B). (An engine that
-    conserves energy across rungs would bring this to the mu_B = 0 value.)"""
+    ladder (eos.fallback: true): the run ends, baryon number is exact, every particle starts and
+    stays on the tanh_conformal rung (rungs are sticky: before, 12 climbed back to the lattice as
+    they cooled, each changing its e at fixed (s, n_B), and energy + work changed by 3.8e-3 /
+    2.4e-3). Now 8.9e-5 / 9.1e-5, the time stepping's error of the same flow at mu_B = 0 on the
+    lattice alone (1.0e-4)."""
     sim, first, last = lattice_bjorken(lattice_eos["ladder"], 0.2, mu_over_T)
     snap = sim.snapshot()
     assert sim.tau == 1.6
     assert last["charges"][0] == first["charges"][0]
-    assert np.bincount(snap["eos_rung"].astype(int), minlength=2).tolist()[:2] == [12, 29]
-    assert np.all(snap["eos_status"] == 0)
-    assert energy_change(first, last) == pytest.approx(energy, rel=0.05)
+    assert np.bincount(snap["eos_rung"].astype(int), minlength=2).tolist()[:2] == [0, 41]
+    assert np.all(snap["eos_status"] == 0) and np.all(snap["eos_rung_changes"] == 0)
+    assert abs(energy_change(first, last)) < 1e-4  # measured 8.9e-5 (3), 9.1e-5 (5)
     _, first0, last0 = lattice_bjorken(lattice_eos["lattice"], 0.2, 0.0)
     assert abs(energy_change(first0, last0)) < 2e-4  # measured 1.0e-4
 
@@ -541,26 +541,33 @@ def test_lattice_alone_at_large_mu_B_is_an_error(lattice_eos: dict[str, Any]) ->
     assert one_line(err.value).startswith(
         "relsph: engine: EoS inversion failed for particle 17 at tau = 0.6 fm/c after step 0 (s = 34.28"
     )
-    assert one_line(err.value).endswith("lattice EoS: not_converged)")
+    assert "; lattice EoS: not_converged; last state T = 0.25346 GeV, mu_B = 0.760381 GeV" in one_line(err.value)
 
 
 def test_lattice_below_30_MeV(lattice_eos: dict[str, Any]) -> None:
-    """T0 = 25 MeV (T from 17.5 to 32.5 MeV), below the lattice EoS' domain (T >= 30 MeV). Today
-    both variants end "ok" with the energy wrong:
-    - the lattice alone clamps every particle at T = 30 MeV with status 2 ("outside the domain,
-      used"): energy + work +243 % (mu_B/T = 0 and 3 alike);
-    - the ladder moves the particles to the tanh_conformal rung as they cool (27 -> 0 on the
-      lattice): energy + work -30.5 % at mu_B = 0, -3.9 % at mu_B/T = 3.
-    A fixed engine stops the lattice-only run with an error naming the particle (as for
-    mu_B/T = 3 above) and keeps the ladder's energy to the time stepping's 1e-4."""
-    for mu_over_T in (0.0, 3.0):
-        sim, first, last = lattice_bjorken(lattice_eos["lattice"], 0.025, mu_over_T)
-        snap = sim.snapshot()
-        assert np.all(snap["eos_status"] == 2)
-        np.testing.assert_allclose(snap["temperature"], 0.03, rtol=1e-12)
-        assert energy_change(first, last) == pytest.approx(2.433, rel=0.01)
-    for mu_over_T, energy in ((0.0, -0.3045), (3.0, -0.0388)):
-        sim, first, last = lattice_bjorken(lattice_eos["ladder"], 0.025, mu_over_T)
-        assert last["charges"][0] == first["charges"][0]
-        assert energy_change(first, last) == pytest.approx(energy, rel=0.03)
-    assert np.count_nonzero(sim.snapshot()["eos_rung"] == 0) == 5
+    """T0 = 25 MeV (T from 17.5 to 32.5 MeV, cooling to 14.8 MeV), below the old table edge of
+    30 MeV. The HRG part of the table now reaches 10 MeV (docs/eos.md): the lattice alone and the
+    ladder evolve every particle on the lattice (HRG) with status ok, and energy + work is kept to
+    the time stepping's 9.5e-5 (before: the lattice alone clamped every particle at T = 30 MeV
+    with status 2, +243 %; the ladder moved them to tanh_conformal, -30.5 %)."""
+    for eos in ("lattice", "ladder"):
+        for mu_over_T in (0.0, 3.0):
+            sim, first, last = lattice_bjorken(lattice_eos[eos], 0.025, mu_over_T)
+            snap = sim.snapshot()
+            assert np.all(snap["eos_status"] == 0) and np.all(snap["eos_rung"] == 0)
+            assert snap["temperature"].min() == pytest.approx(0.014804, rel=1e-4)
+            assert last["charges"][0] == first["charges"][0]
+            assert abs(energy_change(first, last)) < 1e-4  # measured 9.53e-5
+
+
+def test_lattice_below_10_MeV_is_an_error(lattice_eos: dict[str, Any]) -> None:
+    """The lattice alone at T0 = 14.5 MeV: particle 0 cools below the table's 10 MeV at step 2;
+    the run stops with one line naming the particle, its densities and the reason -- never a
+    state clamped at the table edge and reported ok."""
+    from relsph import _core
+
+    with pytest.raises(_core.EngineError) as err:
+        lattice_bjorken(lattice_eos["lattice"], 0.0145, 0.0)
+    msg = one_line(err.value)
+    assert msg.startswith("relsph: engine: EoS inversion failed for particle 0 at tau = 0.727016 fm/c after step 2")
+    assert "lattice EoS: outside_domain: needs T below the table's T_min = 0.01 GeV; last state T = 0.0100242 GeV" in msg

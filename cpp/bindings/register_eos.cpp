@@ -417,8 +417,15 @@ void register_eos(py::module_& m) {
 
   auto lat = py::class_<LatticeEoS>(m, "LatticeEoS",
                                     "BQS Taylor lattice EoS (arXiv:1902.06723) joined to an HRG below T_switch (docs/eos.md).");
-  lat.def(py::init([](TablePtr table, double T_switch, double dT_switch, double mu_over_T_max, double tolerance) {
+  lat.def(py::init([](TablePtr table, double T_switch, double dT_switch, double mu_over_T_max, double tolerance,
+                       const std::string& solver) {
             relsph::LatticeEoSParameters p;
+            static const char* const solvers[4] = {"newton", "gsl", "newton_only", "gsl_only"};
+            int k = 0;
+            while (k < 4 && solver != solvers[k]) ++k;
+            if (k == 4)
+              throw relsph::Error("eos: solver must be newton, gsl, newton_only or gsl_only, got '" + solver + "'");
+            p.options.method = static_cast<relsph::InversionMethod>(k);
             p.T_switch = T_switch / hbarc;
             p.dT_switch = dT_switch / hbarc;
             p.mu_over_T_max = mu_over_T_max;
@@ -427,10 +434,18 @@ void register_eos(py::module_& m) {
             return LatticeEoS(std::move(table), p);
           }),
           py::arg("table"), py::arg("T_switch") = 0.145, py::arg("dT_switch") = 0.020, py::arg("mu_over_T_max") = 2.5,
-          py::arg("tolerance") = 1e-12, "T_switch (centre), dT_switch (half-width of the switching window) in GeV.")
+          py::arg("tolerance") = 1e-12, py::arg("solver") = "newton",
+          "T_switch (centre), dT_switch (half-width of the switching window) in GeV. solver: the order of the "
+          "iterative solvers (newton: Newton, then GSL hybridsj, then the bracket; gsl: GSL first; newton_only, "
+          "gsl_only: that solver alone; docs/eos.md).")
       .def_property_readonly("T_switch", [](const LatticeEoS& e) { return e.parameters().T_switch * hbarc; })
       .def_property_readonly("dT_switch", [](const LatticeEoS& e) { return e.parameters().dT_switch * hbarc; })
       .def_property_readonly("mu_over_T_max", [](const LatticeEoS& e) { return e.parameters().mu_over_T_max; })
+      .def_property_readonly("solver",
+                             [](const LatticeEoS& e) {
+                               static const char* const solvers[4] = {"newton", "gsl", "newton_only", "gsl_only"};
+                               return std::string(solvers[static_cast<int>(e.parameters().options.method)]);
+                             })
       .def_property_readonly("T_min", [](const LatticeEoS& e) { return e.T_min() * hbarc; })
       .def_property_readonly("T_max", [](const LatticeEoS& e) { return e.T_max() * hbarc; })
       .def(

@@ -141,6 +141,8 @@ class Simulation final : public SimulationBase {
     // From here on a is the engine's index, src the user's (the same without sorting).
     if (ceos_) {
       auto& P = particles_;
+      for (auto* v : {&eos_s_previous_, &eos_entropy_shift_, &eos_rung_changes_, &eos_rung_entropy_}) v->assign(n, 0.0);
+      eos_move_down_.assign(n, 0);
       for (Index a = 0; a < n; ++a) {
         const Index src = user_index(a);
         double c[3] = {0.0, 0.0, 0.0};
@@ -256,7 +258,30 @@ class Simulation final : public SimulationBase {
         return dt;
       };
       step_start_ = tau_;
+      const bool ladder = ceos_ && ceos_->index() == 4;
+      if (ladder) {
+        eos_step_start_ = particles_.state;
+        eos_pass_ = 0;
+        eos_late_ = false;
+      }
       const double dt = integrator_.step(tau_, particles_.state, rhs, choose_dt);
+      // A ladder rung that failed after the first stage: redo the step from its start with
+      // those particles moved down there, so that each particle's step runs on one rung (a
+      // step that mixes rungs does not conserve energy to the step's order).
+      for (int redo = 0; ladder && eos_late_ && dt > 0.0 && redo < 16; ++redo) {
+        particles_.state = eos_step_start_;
+        const Index n = particles_.size();
+        for (Index a = 0; a < n; ++a) eos_move_down_[a] = particles_.eos_rung[a] != eos_first_rung_[a];
+        particles_.eos_rung = eos_first_rung_;
+        copy_eos_thermo(false);  // the warm starts of the first pass: its own solution
+        eos_entropy_shift_ = eos_first_shift_;
+        eos_rung_changes_ = eos_first_changes_;
+        eos_rung_entropy_ = eos_first_entropy_;
+        eos_pass_ = 0;
+        eos_late_ = false;
+        integrator_.step(tau_, particles_.state, rhs, [dt](double) { return dt; });
+      }
+      fold_entropy_shift();
       if (finished_) break;
       tau_ = lands ? tau_target : (std::isfinite(event) ? event : tau_ + dt);
       last_dt_ = dt;
@@ -345,6 +370,10 @@ class Simulation final : public SimulationBase {
         }
       out.push_back(std::move(rung));
       out.push_back(std::move(status));
+      // The ladder's rung changes and the entropy they added (zero for every other EoS).
+      const bool ladder = ceos_ && ceos_->index() == 4 && eos_rung_changes_.size() == static_cast<std::size_t>(n);
+      out.push_back(NamedField{"eos_rung_changes", 1, ladder ? eos_rung_changes_ : std::vector<double>(n, 0.0), false});
+      out.push_back(NamedField{"eos_rung_entropy", 1, ladder ? eos_rung_entropy_ : std::vector<double>(n, 0.0), false});
     }
     if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n)) {
       NamedField f{"frozen", 1, std::vector<double>(n), false};
@@ -417,8 +446,9 @@ class Simulation final : public SimulationBase {
       particle_totals(a, y, term.data() + a);
     }
     double energy = 0.0, entropy = 0.0, mom[3] = {0, 0, 0};
+    const bool shifted = !eos_entropy_shift_.empty();
     for (Index a = 0; a < n; ++a) {
-      entropy += particles_.weight[a] * S[a];
+      entropy += particles_.weight[a] * (shifted ? S[a] + eos_entropy_shift_[a] : S[a]);
       energy += term[a];
       for (int k = 0; k < D; ++k) mom[k] += term[(1 + k) * n + a];
     }
@@ -1109,48 +1139,94 @@ class Simulation final : public SimulationBase {
     b.rung = P.eos_rung.data();
     b.status = P.eos_status.data();
     b.skip = (skip_dead_ && !dead_.empty()) ? dead_.data() : nullptr;
-    // Families solved iteratively (tanh_conformal, lattice, the ladder) start from the previous
-    // solution moved along its isentrope: with s/n fixed and mu/T nearly so, d ln T = c_s^2 d ln s,
-    // so T -> T (s_new/s_old)^{c_s^2}, mu -> mu T_new/T_old. It saves about one of the four pressure
-    // evaluations a 1 % change of the densities costs from the unmoved guess (docs/performance.md).
-    const bool predict = solved_iteratively(*ceos_);
+    // Each particle's previous solution: the warm start of the families solved iteratively,
+    // moved along its isentrope (eos_engine.hpp), and the ladder's rung and energy at a rung change.
+    b.s_previous = eos_s_previous_.data();
+    b.predict = solved_iteratively(*ceos_);
+    b.rung_changes = eos_rung_changes_.data();
+    b.gamma = P.gamma.data();
+    b.move_down = eos_move_down_.data();
+    bool changed = false;
+    double* shift = eos_entropy_shift_.data();
     Index bad = n;
-#pragma omp parallel reduction(min : bad) if (n > kParallelMin)
+#pragma omp parallel reduction(min : bad) reduction(|| : changed) if (n > kParallelMin)
     {
       const int nt = omp_get_num_threads(), t = omp_get_thread_num();
       const Index lo = n * t / nt, hi = n * (t + 1) / nt;
       for (Index a = lo; a < hi; ++a) {
         const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
-        const double s_old = P.entropy_density[a];
-        P.entropy_density[a] = S[a] * sigma;
-        if (predict && s_old > 0.0 && P.temperature[a] > 0.0 && P.entropy_density[a] > 0.0 && !is_dead(a)) {
-          const double scale = std::exp(P.sound_speed_squared[a] * std::log(P.entropy_density[a] / s_old));
-          if (std::isfinite(scale) && scale > 0.5 && scale < 2.0) {
-            P.temperature[a] *= scale;
-            for (int X = 0; X < 3; ++X) P.chemical_potential[X * n + a] *= scale;
-          }
-        }
+        eos_s_previous_[a] = P.entropy_density[a];
+        P.entropy_density[a] = (S[a] + shift[a]) * sigma;
         if constexpr (Charged)
           for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = rest_specific_charge(y, a, X, J) * sigma;
       }
       const Index first = evaluate_thermo_block(*ceos_, b, lo, hi);
       if (first >= 0) bad = std::min(bad, first);
-      if constexpr (!Viscous)
-        for (Index a = lo; a < hi; ++a) {
-          const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+      for (Index a = lo; a < hi; ++a) {
+        const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+        const double s_in = (S[a] + shift[a]) * sigma;
+        if (P.entropy_density[a] != s_in) {  // a rung change: the new rung's s at the particle's e, n
+          const double dS = P.entropy_density[a] / sigma - (S[a] + shift[a]);
+          shift[a] += dS;
+          eos_rung_entropy_[a] += P.weight[a] * dS;
+          changed = true;
+        }
+        if constexpr (!Viscous) {
           P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
           P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
         }
+      }
     }
+    std::fill(eos_move_down_.begin(), eos_move_down_.end(), std::uint8_t{0});
+    if (eos_pass_ == 0) {  // the step's start state: what a redone step starts from
+      eos_first_thermo_.resize(8 * static_cast<std::size_t>(n));
+      copy_eos_thermo(true);
+      eos_first_rung_ = P.eos_rung;
+      eos_first_shift_ = eos_entropy_shift_;
+      eos_first_changes_ = eos_rung_changes_;
+      eos_first_entropy_ = eos_rung_entropy_;
+    } else if (changed) {
+      eos_late_ = true;
+    }
+    ++eos_pass_;
     if (bad < n) {
       std::string densities = "s = " + format_number(P.entropy_density[bad]) + " 1/fm^3";
       if constexpr (Charged)
         for (int X = 0; X < 3; ++X)
           densities += std::string(", n_") + kChargeNames[X] + " = " + format_number(P.charge_density[X * n + bad]);
       throw Error("EoS inversion failed for particle " + std::to_string(user_index(bad)) + " at tau = " + format_number(tau) +
-                  " fm/c after step " + std::to_string(steps_) + " (" + densities + ", " + family_name(*ceos_) +
-                  " EoS: " + to_string(static_cast<InversionStatus>(P.eos_status[bad])) + ")");
+                  " fm/c after step " + std::to_string(steps_) + " (" + densities + "; " + describe_failure(*ceos_, b, bad) +
+                  ")");
     }
+  }
+
+  /// Saves (to true) or restores the charged pass's per-particle solution (T, mu, e, p, c_s^2, s).
+  void copy_eos_thermo(bool save) {
+    auto& P = particles_;
+    const std::size_t n = static_cast<std::size_t>(P.size());
+    double* keep = eos_first_thermo_.data();
+    std::vector<double>* fields[5] = {&P.temperature, &P.energy_density, &P.pressure, &P.sound_speed_squared,
+                                      &P.entropy_density};
+    for (int k = 0; k < 5; ++k) {
+      double* f = fields[k]->data();
+      if (save) std::copy(f, f + n, keep + k * n);
+      else std::copy(keep + k * n, keep + (k + 1) * n, f);
+    }
+    if (save) std::copy(P.chemical_potential.begin(), P.chemical_potential.end(), keep + 5 * n);
+    else std::copy(keep + 5 * n, keep + 8 * n, P.chemical_potential.begin());
+  }
+
+  /// A ladder rung change (charged_thermo_pass) changes the particle's entropy so that its
+  /// energy and charges stay: within a step the change rides on eos_entropy_shift_, after the
+  /// step it goes into the state (the integrator's registers never see it).
+  void fold_entropy_shift() {
+    if (eos_entropy_shift_.empty()) return;
+    double* S = particles_.layout.specific_entropy(particles_.state.data());
+    for (Index a = 0; a < particles_.size(); ++a)
+      if (eos_entropy_shift_[a] != 0.0) {
+        S[a] += eos_entropy_shift_[a];
+        eos_entropy_shift_[a] = 0.0;
+      }
   }
 
   /// dy/dtau of the full primary state (the integrator's callback).
@@ -2597,6 +2673,17 @@ class Simulation final : public SimulationBase {
   double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
   long revivals_ = 0;                      ///< dead particles that came back to life
   std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
+  // Charged EoS families (charged_thermo_pass), per particle: s of the previous solution; the
+  // entropy a ladder rung change added within the current step (specific, folded into the state
+  // after it); cumulative rung changes and the entropy they added (nu Delta S; snapshot fields).
+  std::vector<double> eos_s_previous_, eos_entropy_shift_, eos_rung_changes_, eos_rung_entropy_;
+  // The ladder's step redo (advance): the state at the step's start, the per-particle EoS
+  // values after the step's first pass, the particles to move down, the pass count in the step
+  // and whether a rung changed after its first pass.
+  std::vector<double> eos_step_start_, eos_first_shift_, eos_first_changes_, eos_first_entropy_, eos_first_thermo_;
+  std::vector<std::uint8_t> eos_first_rung_, eos_move_down_;
+  int eos_pass_ = 0;
+  bool eos_late_ = false;
   std::vector<double> correction_ugrad_;   ///< sph.gradient_correction: the difference sums of u_hat (D*D n)
   std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
   std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)

@@ -228,9 +228,9 @@ class LatticeEoS:
     """
     BQS Taylor lattice EoS (arXiv:1902.06723) joined to an HRG below T_switch (docs/eos.md).
     """
-    def __init__(self, table: LatticeTable, T_switch: typing.SupportsFloat | typing.SupportsIndex = 0.145, dT_switch: typing.SupportsFloat | typing.SupportsIndex = 0.02, mu_over_T_max: typing.SupportsFloat | typing.SupportsIndex = 2.5, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12) -> None:
+    def __init__(self, table: LatticeTable, T_switch: typing.SupportsFloat | typing.SupportsIndex = 0.145, dT_switch: typing.SupportsFloat | typing.SupportsIndex = 0.02, mu_over_T_max: typing.SupportsFloat | typing.SupportsIndex = 2.5, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, solver: str = 'newton') -> None:
         """
-        T_switch (centre), dT_switch (half-width of the switching window) in GeV.
+        T_switch (centre), dT_switch (half-width of the switching window) in GeV. solver: the order of the iterative solvers (newton: Newton, then GSL hybridsj, then the bracket; gsl: GSL first; newton_only, gsl_only: that solver alone; docs/eos.md).
         """
     def derivatives(self, T: typing.Any, muB: typing.Any = 0.0, muS: typing.Any = 0.0, muQ: typing.Any = 0.0) -> dict[typing.Any, typing.Any]:
         """
@@ -276,6 +276,9 @@ class LatticeEoS:
         ...
     @property
     def mu_over_T_max(self) -> float:
+        ...
+    @property
+    def solver(self) -> str:
         ...
 class EoSLadder:
     """

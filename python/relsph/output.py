@@ -137,6 +137,19 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
         "status of the particle's last EoS inversion: 0 ok, 1 not converged, 2 outside the "
         "trusted domain (a physical solution, used), 3 invalid (0 for closed-form uncharged EoS)",
     ),
+    "eos_rung_changes": Entry(
+        "N",
+        "1",
+        "how often the particle moved down a rung of the EoS ladder so far (eos.type lattice with fallback; "
+        "each change keeps its energy and charges; 0 for every other EoS)",
+    ),
+    "eos_rung_entropy": Entry(
+        "N",
+        "1",
+        "entropy nu Delta S the particle's EoS ladder rung changes added so far (units of the "
+        "conservation table's entropy; negative where the lower rung has less entropy at the same e, n; 0 "
+        "for every other EoS)",
+    ),
     "frozen": Entry(
         "N",
         "1",

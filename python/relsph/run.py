@@ -114,6 +114,11 @@ class RunResult:
     eos: str = ""
     #: particles per EoS ladder rung, per snapshot: {rung name: [count at each snapshot]}
     eos_rungs: dict[str, list[int]] = field(default_factory=dict)
+    #: ladder runs: particles' rung changes over the run (each keeps its energy and charges) and
+    #: the entropy they changed (relative to the initial entropy); snapshot fields
+    #: eos_rung_changes, eos_rung_entropy
+    eos_rung_changes: int = 0
+    eos_rung_entropy: float = 0.0
     #: freeze-out runs: particles frozen out at the end, and of those the ones frozen out because
     #: they were isolated from the live fluid above the threshold (``sim.frozen``, ``sim.isolated``)
     frozen: int = 0
@@ -637,6 +642,7 @@ def _run_locked(
     maxima: dict[str, float] = {}
     ladder = cfg.eos.type == "lattice" and cfg.eos.fallback
     eos_rungs: dict[str, list[int]] = {name: [] for name in EOS_RUNGS} if ladder else {}
+    rung_changes: list = [0, 0.0]
 
     freezeout_on = cfg.freezeout.criterion != "off"
     frozen_at_start: list[int] = []
@@ -678,6 +684,9 @@ def _run_locked(
             codes = np.asarray(snapshot["eos_rung"]).astype(np.int64)
             for k, name in enumerate(EOS_RUNGS):
                 eos_rungs[name].append(int(np.count_nonzero(codes == k)))
+            if "eos_rung_changes" in snapshot:
+                rung_changes[0] = int(np.sum(snapshot["eos_rung_changes"]))
+                rung_changes[1] = float(np.sum(snapshot["eos_rung_entropy"]))
         writer.write_snapshot(float(sim.tau), snapshot)
         log.info("snapshot %d at tau = %.6g fm/c (step %d)", writer.n_snapshots, float(sim.tau), int(sim.steps))
         row = _conservation_row(sim)
@@ -948,6 +957,8 @@ def _run_locked(
         charges=list(cfg.hydro.charges),
         eos=cfg.eos.type,
         eos_rungs=eos_rungs,
+        eos_rung_changes=rung_changes[0],
+        eos_rung_entropy=rung_changes[1] / float(rows[0]["entropy"]) if rows and float(rows[0]["entropy"]) else 0.0,
         frozen=int(sim.frozen) if cfg.freezeout.criterion != "off" else 0,
         isolated=int(sim.isolated) if cfg.freezeout.criterion != "off" else 0,
         frozen_out=finished(),
@@ -1154,6 +1165,10 @@ def format_summary(result: RunResult) -> str:
     if result.eos_rungs:
         last = ", ".join(f"{name} {counts[-1]}" for name, counts in result.eos_rungs.items() if counts)
         lines.append(f"  EoS ladder (last snapshot)    {last}")
+        lines.append(
+            f"  EoS rung changes              {result.eos_rung_changes} (energy and charges kept; "
+            f"entropy {_fmt(result.eos_rung_entropy, '+.3e')} relative)"
+        )
     if result.shear or result.bulk:
         sectors = [name for name, on in (("shear", result.shear), ("bulk", result.bulk)) if on]
         m = result.maxima

@@ -56,6 +56,9 @@ struct InversionResult {
   InversionStatus status = InversionStatus::Invalid;
   int iterations = 0;  ///< pressure evaluations used (0 for closed forms)
   int rung = 0;        ///< which rung of an EoSLadder served the point (0 for a single EoS)
+  /// false: thermo is not a state of the family at the target (no bracket in the family's T
+  /// range, or a forward evaluation beyond its table): such a result is never used by the fluid.
+  bool in_range = true;
 };
 
 /// p(T, mu) with its gradient and Hessian in v = (T, mu_B, mu_S, mu_Q).

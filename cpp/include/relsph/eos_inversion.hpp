@@ -2,14 +2,19 @@
 /// Numerical inversion (e, n_B, n_S, n_Q) -> (T, mu_B, mu_S, mu_Q) and (s, n) -> (T, mu) for the
 /// families without a closed form (tanh_conformal, lattice). Header-only, stateless, thread-safe.
 ///
-/// Solvers, in order (each starts only if the previous one failed):
+/// Solvers, in order (each starts only if the previous one failed; InversionOptions::method):
 ///  1. damped Newton-Raphson in v = (T, mu_B, mu_S, mu_Q) with the analytic Jacobian (from the
 ///     Hessian of p), step limits (T never falls below half its value in one step) and a
 ///     backtracking line search on |F|^2, started from the caller's guess (warm start);
 ///  2. the same from the family's own seed (cold start), if a guess was given;
-///  3. a bracketed solver: regula falsi (Illinois) with bisection safeguard in T on
+///  3. GSL's multidimensional root finder gsl_multiroot_fdfsolver_hybridsj (Powell's hybrid
+///     dogleg method with internal scaling, MINPACK's HYBRJ) with the same analytic Jacobian,
+///     from the warm start and then from the seed;
+///  4. a bracketed solver: regula falsi (Illinois) with bisection safeguard in T on
 ///     E(T, mu(T)) = target, where mu(T) solves n(T, mu) = n at fixed T by a damped 3D Newton
 ///     (continued from the previous T). The bracket is searched inside the family's T range.
+/// method = Gsl runs 3 before 1-2; NewtonOnly / GslOnly run only 1-2 / only 3 (benchmarks and
+/// tests: benchmarks/eos_inversion.py measures both, A/B interleaved).
 /// Residuals are scaled: F_0 = (e - e*)/e* (or (s - s*)/s*), F_X = (n_X - n_X*)/N with
 /// N = e*^{3/4} (or s*); converged when max|F| < tolerance (default 1e-12).
 ///
@@ -19,8 +24,12 @@
 ///   bool in_search_box(double T, const double (&mu)[3]) const;  // where p may be evaluated
 ///   double search_T_min() const; double search_T_max() const;
 ///   void seed(InversionTarget, double value, const double (&n)[3], double (&v)[4]) const;
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multiroots.h>
+
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "relsph/eos_charged.hpp"
 
@@ -28,10 +37,14 @@ namespace relsph {
 
 enum class InversionTarget { Energy, Entropy };
 
+/// Order of the iterative solvers (see the top of this file).
+enum class InversionMethod { Newton = 0, Gsl = 1, NewtonOnly = 2, GslOnly = 3 };
+
 struct InversionOptions {
   double tolerance = 1e-12;  ///< on the scaled residual
-  int max_newton = 60;       ///< Newton iterations per start
+  int max_newton = 60;       ///< Newton (and GSL hybridsj) iterations per start
   int max_bracket = 200;     ///< outer iterations of the bracketed solver
+  InversionMethod method = InversionMethod::Newton;
 };
 
 namespace eos_detail {
@@ -182,6 +195,85 @@ bool solve_mu_at_T(InversionProblem<Eos>& P, double T, double mu[3], double& g, 
   return true;
 }
 
+/// GSL callbacks for an InversionProblem: F and J from one pressure evaluation; J at the point
+/// of the last F is reused (hybridsj asks for the Jacobian where it has just evaluated F).
+template <class Eos>
+struct GslProblem {
+  InversionProblem<Eos>* P;
+  double x[4] = {0, 0, 0, 0}, F[4] = {0, 0, 0, 0}, J[4][4] = {{0}};
+  bool have = false;
+
+  bool at(const gsl_vector* v) {
+    const double y[4] = {gsl_vector_get(v, 0), gsl_vector_get(v, 1), gsl_vector_get(v, 2), gsl_vector_get(v, 3)};
+    if (have && y[0] == x[0] && y[1] == x[1] && y[2] == x[2] && y[3] == x[3]) return true;
+    have = false;
+    if (!P->eval(y, F, J)) return false;
+    for (int a = 0; a < 4; ++a) x[a] = y[a];
+    have = true;
+    return true;
+  }
+  static int f(const gsl_vector* v, void* self, gsl_vector* out) {
+    GslProblem& G = *static_cast<GslProblem*>(self);
+    if (!G.at(v)) return GSL_EDOM;  // outside the search box: hybridsj stops (GSL_EBADFUNC)
+    for (int a = 0; a < 4; ++a) gsl_vector_set(out, a, G.F[a]);
+    return GSL_SUCCESS;
+  }
+  static int df(const gsl_vector* v, void* self, gsl_matrix* out) {
+    GslProblem& G = *static_cast<GslProblem*>(self);
+    if (!G.at(v)) return GSL_EDOM;
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) gsl_matrix_set(out, a, b, G.J[a][b]);
+    return GSL_SUCCESS;
+  }
+  static int fdf(const gsl_vector* v, void* self, gsl_vector* out, gsl_matrix* jac) {
+    const int st = f(v, self, out);
+    return st == GSL_SUCCESS ? df(v, self, jac) : st;
+  }
+};
+
+struct GslSolverFree {
+  void operator()(gsl_multiroot_fdfsolver* s) const { gsl_multiroot_fdfsolver_free(s); }
+};
+
+/// hybridsj from v (updated in place). True if converged (max|F| < tolerance, or the solver
+/// stopped making progress at the round-off floor, as Newton).
+template <class Eos>
+bool gsl_hybridsj(InversionProblem<Eos>& P, double v[4], const InversionOptions& opt) {
+  // GSL's default error handler aborts the process; every status is checked here instead.
+  static const bool handler_off = [] {
+    gsl_set_error_handler_off();
+    return true;
+  }();
+  (void)handler_off;
+  // One solver per thread, allocated once (the 4x4 workspace is reused by every inversion).
+  thread_local std::unique_ptr<gsl_multiroot_fdfsolver, GslSolverFree> solver(
+      gsl_multiroot_fdfsolver_alloc(gsl_multiroot_fdfsolver_hybridsj, 4));
+  if (!solver) return false;
+  GslProblem<Eos> G;
+  G.P = &P;
+  gsl_multiroot_function_fdf fn{&GslProblem<Eos>::f, &GslProblem<Eos>::df, &GslProblem<Eos>::fdf, 4, &G};
+  double x0[4] = {v[0], v[1], v[2], v[3]};
+  gsl_vector_view xv = gsl_vector_view_array(x0, 4);
+  if (gsl_multiroot_fdfsolver_set(solver.get(), &fn, &xv.vector) != GSL_SUCCESS) return false;
+  auto residual = [&] {
+    const gsl_vector* F = solver->f;
+    const double r[4] = {gsl_vector_get(F, 0), gsl_vector_get(F, 1), gsl_vector_get(F, 2), gsl_vector_get(F, 3)};
+    return max_abs(r);
+  };
+  bool converged = residual() < opt.tolerance;
+  for (int it = 0; it < opt.max_newton && !converged; ++it) {
+    const int st = gsl_multiroot_fdfsolver_iterate(solver.get());
+    converged = residual() < opt.tolerance;
+    if (st != GSL_SUCCESS) {
+      if (!converged && !((st == GSL_ENOPROG || st == GSL_ENOPROGJ) && residual() < 1e3 * opt.tolerance)) return false;
+      converged = true;
+    }
+  }
+  if (!converged) return false;
+  for (int a = 0; a < 4; ++a) v[a] = gsl_vector_get(solver->x, a);
+  return true;
+}
+
 enum class BracketOutcome { Converged, NoBracket, Failed };
 
 /// Bracketed fallback: Illinois regula falsi in T with the inner mu solve.
@@ -299,28 +391,47 @@ InversionResult invert_numerically(const Eos& eos, InversionTarget target, doubl
   if (!std::isfinite(value) || !(value > 0.0) || !std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2]))
     return bad;
   eos_detail::InversionProblem<Eos> P(eos, target, value, n);
-  double v[4];
+  double v[4] = {0, 0, 0, 0};
   bool have_guess = false;
   if (guess != nullptr && std::isfinite(guess[0]) && guess[0] > 0.0 && std::isfinite(guess[1]) &&
       std::isfinite(guess[2]) && std::isfinite(guess[3])) {
     const double mu[3] = {guess[1], guess[2], guess[3]};
     have_guess = eos.in_search_box(guess[0], mu);
   }
-  if (have_guess) {
-    for (int a = 0; a < 4; ++a) v[a] = guess[a];
-    if (eos_detail::newton(P, v, opt)) return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
-  }
   double seed[4];
-  eos.seed(target, value, n, seed);
-  for (int a = 0; a < 4; ++a) v[a] = seed[a];
-  if (eos_detail::newton(P, v, opt)) return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
-  for (int a = 0; a < 4; ++a) v[a] = seed[a];
-  const eos_detail::BracketOutcome b = eos_detail::bracketed(P, v, opt);
-  if (b == eos_detail::BracketOutcome::Converged)
-    return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
-  if (b == eos_detail::BracketOutcome::NoBracket)
-    return eos_detail::finish(eos, v, InversionStatus::OutsideDomain, P.evaluations);
+  bool seeded = false;
+  auto need_seed = [&] {
+    if (!seeded) eos.seed(target, value, n, seed);
+    seeded = true;
+  };
+  const InversionMethod m = opt.method;
+  // One solver from the warm start (if any) and then from the seed (computed only if needed).
+  auto attempt = [&](bool use_gsl) {
+    if (have_guess) {
+      for (int a = 0; a < 4; ++a) v[a] = guess[a];
+      if (use_gsl ? eos_detail::gsl_hybridsj(P, v, opt) : eos_detail::newton(P, v, opt)) return true;
+    }
+    need_seed();
+    for (int a = 0; a < 4; ++a) v[a] = seed[a];
+    return use_gsl ? eos_detail::gsl_hybridsj(P, v, opt) : eos_detail::newton(P, v, opt);
+  };
+  const bool newton_first = (m == InversionMethod::Newton || m == InversionMethod::NewtonOnly);
+  if (attempt(!newton_first)) return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
+  if (m == InversionMethod::Newton || m == InversionMethod::Gsl) {
+    if (attempt(newton_first)) return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
+    for (int a = 0; a < 4; ++a) v[a] = seed[a];
+    const eos_detail::BracketOutcome b = eos_detail::bracketed(P, v, opt);
+    if (b == eos_detail::BracketOutcome::Converged)
+      return eos_detail::finish(eos, v, InversionStatus::Ok, P.evaluations);
+    if (b == eos_detail::BracketOutcome::NoBracket) {
+      // The target needs a state beyond the family's T range: report the edge, never usable.
+      InversionResult r = eos_detail::finish(eos, v, InversionStatus::OutsideDomain, P.evaluations);
+      r.in_range = false;
+      return r;
+    }
+  }
   // Failed: report the seed (finite) as the best guess.
+  need_seed();
   for (int a = 0; a < 4; ++a) v[a] = seed[a];
   const double mu[3] = {v[1], v[2], v[3]};
   if (!(v[0] > 0.0) || !eos.in_search_box(v[0], mu)) {

@@ -1,11 +1,13 @@
 #pragma once
 /// The fallback ladder lattice -> tanh_conformal -> conformal -> conformal_diagonal (docs/physics.md §6.8).
 ///
-/// Stateless per call: every inversion tries rung 0 (lattice) first and goes down only while a
-/// rung fails (status != Ok), so a point returns up the ladder by itself as soon as the main EoS
-/// works for it again. The result says which rung served it (InversionResult::rung: 0 lattice,
-/// 1 tanh_conformal, 2 conformal, 3 conformal_diagonal; if every rung fails, the last rung's
-/// result with its status; Invalid input returns at once with rung 0).
+/// Per call: an inversion tries rung `start` (default 0, the lattice) first and goes down only
+/// while a rung fails (status != Ok). The result says which rung served it (InversionResult::rung:
+/// 0 lattice, 1 tanh_conformal, 2 conformal, 3 conformal_diagonal; if every rung fails, the last
+/// rung's result with its status; Invalid input returns at once with rung `start`).
+/// The engine keeps the rung per particle (eos_engine.cpp): a particle starts on the first rung
+/// that serves it and afterwards moves down only when its rung fails, never back up; at such a
+/// switch it keeps its energy and charge densities (docs/eos.md "Rung changes").
 ///
 /// Matching (at construction; docs/eos.md). With T_m = matching temperature (default 0.2 GeV),
 /// mu_m = (mu/T)_m T_m ((mu/T)_m defaults to the lattice's mu_over_T_max, i.e. the edge of its
@@ -20,6 +22,7 @@
 ///  3. conformal_diagonal takes the same c and mu_X0 such that its pressure equals the conformal
 ///     one at (T_m, 0) and at (T_m, mu_m e_X):
 ///        mu_X0 = T0 mu_m / [(T_m^2 + a_X mu_m^2)^2 - T_m^4]^(1/4).
+#include <algorithm>
 #include <variant>
 
 #include "relsph/eos_charged.hpp"
@@ -51,6 +54,7 @@ class EoSLadder {
       throw Error("eos: ladder: T_match outside the lattice table");
     tanh_.Tc = m.Tc;
     tanh_.Ts = m.Ts;
+    tanh_.options = lattice.parameters().options;  // the same tolerance and solver order
     double f, f1, f2;
     tanh_.modulation(Tm, f, f1, f2);
     const double zero[3] = {0.0, 0.0, 0.0};
@@ -83,11 +87,18 @@ class EoSLadder {
   const ConformalDiagonalEoS& conformal_diagonal() const { return diagonal_; }
   const LadderMatching& matching() const { return matching_; }
 
-  InversionResult from_densities(double e, const double (&n)[3], const double* guess = nullptr) const {
-    return climb([&](const auto& eos) { return eos.from_densities(e, n, guess); });
+  InversionResult from_densities(double e, const double (&n)[3], const double* guess = nullptr, int start = 0) const {
+    return climb(start, [&](const auto& eos) { return eos.from_densities(e, n, guess); });
   }
-  InversionResult from_entropy_densities(double s, const double (&n)[3], const double* guess = nullptr) const {
-    return climb([&](const auto& eos) { return eos.from_entropy_densities(s, n, guess); });
+  InversionResult from_entropy_densities(double s, const double (&n)[3], const double* guess = nullptr,
+                                         int start = 0) const {
+    return climb(start, [&](const auto& eos) { return eos.from_entropy_densities(s, n, guess); });
+  }
+  /// One rung alone (0 .. n_rungs - 1), from (e, n); r.rung = rung.
+  InversionResult rung_from_densities(int rung, double e, const double (&n)[3], const double* guess = nullptr) const {
+    InversionResult r = on_rung(rung, [&](const auto& eos) { return eos.from_densities(e, n, guess); });
+    r.rung = rung;
+    return r;
   }
 
   /// First rung whose domain contains (T, mu).
@@ -117,13 +128,23 @@ class EoSLadder {
 
  private:
   template <class F>
-  InversionResult climb(F&& invert) const {
-    InversionResult r = invert(lattice_);
-    r.rung = 0;
+  InversionResult on_rung(int rung, F&& invert) const {
+    switch (rung) {
+      case 0: return invert(lattice_);
+      case 1: return invert(tanh_);
+      case 2: return invert(conformal_);
+      default: return invert(diagonal_);
+    }
+  }
+  template <class F>
+  InversionResult climb(int start, F&& invert) const {
+    start = std::min(std::max(start, 0), n_rungs - 1);
+    InversionResult r = on_rung(start, invert);
+    r.rung = start;
     if (r.status == InversionStatus::Ok || r.status == InversionStatus::Invalid) return r;
     int evals = r.iterations;
-    for (int rung = 1; rung < n_rungs; ++rung) {
-      r = (rung == 1) ? invert(tanh_) : (rung == 2) ? invert(conformal_) : invert(diagonal_);
+    for (int rung = start + 1; rung < n_rungs; ++rung) {
+      r = on_rung(rung, invert);
       r.rung = rung;
       evals += r.iterations;
       if (r.status == InversionStatus::Ok) break;

@@ -4,7 +4,8 @@ The table holds functions of T only -- the mu dependence of both sides is analyt
   * lattice side: the 22 BQS Taylor coefficients chi_ijk(T) (arXiv:1902.06723, ``bqs.py``);
   * HRG side: a_c(T) with p_HRG/T^4 = sum_c a_c(T) exp((B_c muB + S_c muS + Q_c muQ)/T) (``hrg.py``);
 each with its first and second derivative in x = ln(T/GeV) (analytic), on a uniform grid in x:
-T from 30 MeV (lower edge of the parametrisation's validity) to 800 MeV (upper edge), HRG up to
+T from 10 MeV (the HRG alone is used below 30 MeV, the lower edge of the parametrisation's validity,
+and up to T_switch - dT_switch) to 800 MeV (upper edge), HRG up to
 400 MeV. The C++ engine interpolates with quintic Hermite polynomials (C^2).
 
 It is not shipped: ``ensure_table()`` generates it on first use into the user cache
@@ -54,11 +55,11 @@ __all__ = [
 ]
 
 FORMAT = "relsph-lattice-eos"
-FORMAT_VERSION = 1
-T_MIN_GEV = 0.030
+FORMAT_VERSION = 2
+T_MIN_GEV = 0.010
 T_MAX_GEV = 0.800
 T_HRG_MAX_GEV = 0.400
-N_NODES = 1320
+N_NODES = 1762
 
 SOURCES = (
     "lattice: J. Noronha-Hostler, P. Parotto, C. Ratti, J. M. Stafford, PRC 100, 064910 (2019), "
