@@ -215,3 +215,43 @@ def test_engine_state_round_trip_and_checks() -> None:
     small.initialise(p2, u2, v2, "temperature", T2, navier_stokes=False)
     with pytest.raises(_core.EngineError, match=r"has 625 particles, this run 100"):
         small.load_state_bytes(blob)
+
+
+def test_ladder_rung_changes_resume_bit_identical() -> None:
+    """The EoS ladder's per-particle state (rung, rung changes and the entropy they added, the
+    warm start of the next inversion) is in the saved state: the mu_B/T = 5 Bjorken run of
+    tests/test_eos_ladder_switch.py saved at tau = 0.75 fm/c, in the middle of its rung changes
+    (0.62 to 0.89 fm/c), and resumed in a fresh engine ends bit for bit as the uninterrupted run."""
+    from relsph.eos import make_eos
+
+    ladder = make_eos("ladder")
+
+    def start() -> Any:
+        s = _core.Settings()
+        s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
+        s.time.dt = 0.01
+        sim = _core.Simulation(s, ladder)
+        eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
+        n = eta.size
+        T = 0.3 * (1.0 + 0.3 * np.cos(np.pi * eta))
+        sim.initialise(eta[:, None], np.zeros((n, 1)), np.full(n, 0.05), "temperature", T,
+                       charge_field="chemical_potential", charges=np.column_stack([5.0 * T, np.zeros(n), np.zeros(n)]))  # fmt: skip
+        return sim
+
+    a = start()
+    a.advance(0.75)
+    changed = int(a.snapshot()["eos_rung_changes"].sum())
+    assert 0 < changed < 25  # some particles have moved down, others will
+    blob = a.state_bytes()
+    a.advance(1.6)
+    b = start()
+    b.load_state_bytes(blob)
+    b.advance(1.6)
+    assert a.steps == b.steps and a.tau == b.tau
+    sa, sb = a.snapshot(), b.snapshot()
+    assert int(sa["eos_rung_changes"].sum()) == 25
+    for key, value in sa.items():
+        assert np.array_equal(value, sb[key]), key
+    ca, cb = a.conservation(), b.conservation()
+    for key, value in ca.items():
+        assert np.array_equal(np.asarray(value), np.asarray(cb[key])), key

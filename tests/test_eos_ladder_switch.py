@@ -11,11 +11,12 @@ from relsph import _core
 from relsph.eos import load_table, make_eos
 
 
-def bjorken(eos: Any, T0: float, mu_over_T: float, dt: float = 0.0, tau_end: float = 1.6) -> tuple[Any, dict, dict]:
+def bjorken(eos: Any, T0: float, mu_over_T: float, dt: float = 0.0, tau_end: float = 1.6,
+            integrator: str = "rk2") -> tuple[Any, dict, dict]:
     """The (1+1)D Milne flow of tests/test_stress.py::lattice_bjorken, optionally at a fixed step."""
     s = _core.Settings()
-    s.dimension, s.coordinates, s.h_eta, s.tau0, s.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
-    s.dt = dt
+    s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
+    s.time.dt, s.time.integrator = dt, integrator
     sim = _core.Simulation(s, eos)
     eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
     n = eta.size
@@ -70,12 +71,19 @@ def test_rung_changes_keep_energy(ladder: Any, dt: float, bound: float) -> None:
 
 
 def test_rung_changes_adaptive_step(ladder: Any) -> None:
-    """The same run with the adaptive step: 25 rung changes, energy + work +1.26e-4 (the adaptive
-    step's own error on this flow with u up to 0.86; the switches' share is 2.5e-5)."""
+    """The same run with the adaptive step: 25 rung changes, energy + work +1.26e-4 with RK2 at
+    the default cfl 0.25 -- the adaptive RK2 step's own error on this flow with u up to 0.86, not
+    the rung changes': the same flow on the conformal rung alone (no change) has +1.38e-4, and
+    with RK3 (same 32 steps) the run with its 25 changes keeps energy + work to -1.4e-6."""
     sim, first, last = bjorken(ladder, 0.3, 5.0)
     snap = sim.snapshot()
     assert snap["eos_rung_changes"].sum() == 25
     assert energy_change(first, last) == pytest.approx(1.26e-4, rel=0.1)
+    sim, first, last = bjorken(ladder.conformal, 0.3, 5.0)
+    assert energy_change(first, last) == pytest.approx(1.38e-4, rel=0.1)
+    sim, first, last = bjorken(ladder, 0.3, 5.0, integrator="rk3")
+    assert sim.snapshot()["eos_rung_changes"].sum() == 25
+    assert abs(energy_change(first, last)) < 1e-5
 
 
 def test_low_temperature_hrg_is_monotone_and_causal() -> None:
@@ -172,3 +180,21 @@ def test_summary_reports_rung_changes() -> None:
     text = format_summary(r)
     assert "EoS ladder (last snapshot)    lattice 0, tanh_conformal 16, conformal 25, conformal_diagonal 0" in text
     assert "EoS rung changes              25 (energy and charges kept; entropy -2.500e-01 relative)" in text
+
+
+def test_solver_from_the_configuration() -> None:
+    """eos.solver reaches the lattice EoS of a run (and the ladder's, whose tanh_conformal rung
+    inherits it); an unknown solver is a one-line config error naming the key."""
+    from relsph.config import ConfigError, config_from_dict
+    from relsph.eos import engine_eos
+
+    base = {"dimension": 1, "initial_conditions": {"type": "bjorken"}}
+    for fallback, solver in ((True, "gsl"), (False, "gsl_only"), (True, "newton")):
+        cfg = config_from_dict({**base, "eos": {"type": "lattice", "fallback": fallback, "solver": solver}})
+        eos = engine_eos(cfg.eos, charged=True)
+        assert (eos.lattice if fallback else eos).solver == solver
+    assert config_from_dict(base).eos.solver == "newton"
+    with pytest.raises(ConfigError) as err:
+        config_from_dict({**base, "eos": {"type": "lattice", "solver": "brent"}})
+    message = str(err.value)
+    assert "\n" not in message and message.startswith("relsph: config: eos.solver must be one of newton, gsl")

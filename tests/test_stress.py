@@ -296,8 +296,11 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     - pi from Navier-Stokes: "non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1"
       (the edge particle's gradients are those of the cutoff; the message blames viscous stresses
       and suggests the regulator, not the actual cause);
-    - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-14 fm/c at
-      tau = 0.7); the message names the limit and the particle that sets it.
+    - a 2-layer buffer at the cutoff density: near tau = 0.7 the adaptive step collapses (1e-14
+      fm/c; the message names the limit and the particle that sets it) or, on other machines,
+      a particle's entropy turns non-positive first: which one depends on round-off in libm (a
+      Xeon: collapse after 2 steps; an AMD EPYC: non-positive entropy of particle 586 after 3130
+      steps; tests/test_failure_report.py, which checks the report of either).
     A fixed engine ends both with a result (conservation checked) or names particle and cause."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:
@@ -308,8 +311,10 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     with pytest.raises(RunError) as err:
         run_config(trento_run(event, 1.0, VISCOUS, buffer=True), tmp_path / "b.h5")
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.7 fm/c, set by the "
-        r"(CFL|relaxation|deformation) limit \(.* of particle \d+", one_line(err.value)
+        r"relsph: engine: (adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.7 fm/c, set by the "
+        r"(CFL|relaxation|deformation) limit \(.* of particle \d+"
+        r"|non-positive entropy of particle \d+ at tau = 0\.70\d* fm/c after step \d+ \(.*the viscous stresses "
+        r"exceed the pressure)", one_line(err.value)
     ), str(err.value)
 
 

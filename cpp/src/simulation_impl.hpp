@@ -2628,6 +2628,11 @@ class Simulation final : public SimulationBase {
     a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
     a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
     a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
+    // Charged EoS: the previous s (warm start), the ladder's per-particle rung-change counts and
+    // entropy, and its pending moves (the rung itself is particles_.eos_rung). The step-redo
+    // copies (eos_step_start_, eos_first_*) are rebuilt at the start of every step.
+    a.io(eos_s_previous_), a.io(eos_entropy_shift_), a.io(eos_rung_changes_), a.io(eos_rung_entropy_);
+    a.io(eos_move_down_), a.io(eos_pass_), a.io(eos_late_);
   }
 
   Settings settings_;

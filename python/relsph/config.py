@@ -539,6 +539,11 @@ class EoSConfig(_Section):
     dT_switch: float = Field(0.02, gt=0, description="GeV; lattice: half-width of the switch")
     mu_over_T_max: float = Field(2.5, gt=0, description="lattice: domain of the Taylor series, per charge")
     T_match: float = Field(0.2, gt=0, description="GeV; lattice fallback: matching temperature of the ladder")
+    solver: Literal["newton", "gsl", "newton_only", "gsl_only"] = Field(
+        "newton",
+        description="lattice: order of the root finders of the inversion (newton: Newton, then GSL hybridsj, then "
+        "the bracket; gsl: GSL first; newton_only, gsl_only: that solver alone)",
+    )
     cs2: Optional[float] = Field(
         None, description="constant_cs2 only: speed of sound squared, 0 < cs2 <= 1/3"
     )

@@ -706,8 +706,8 @@ def _run_locked(
         return {
             "target_index": target_index, "recorded_tau": recorded_tau, "chunk": chunk, "wall": wall, "cpu": cpu,
             "rows": [{k: np.asarray(v).tolist() for k, v in r.items()} for r in rows],
-            "maxima": maxima, "eos_rungs": eos_rungs, "frozen_at_start": frozen_at_start, "warnings": warnings,
-            "history_steps": history_steps,
+            "maxima": maxima, "eos_rungs": eos_rungs, "eos_rung_changes": rung_changes,
+            "frozen_at_start": frozen_at_start, "warnings": warnings, "history_steps": history_steps,
         }
 
     def save_checkpoint(target_index: int) -> None:
@@ -725,6 +725,7 @@ def _run_locked(
         rows[:] = [{k: np.asarray(v, dtype=np.float64) for k, v in r.items()} for r in state["rows"]]
         maxima.update(state["maxima"])
         eos_rungs.update(state["eos_rungs"])
+        rung_changes[:] = state["eos_rung_changes"]
         frozen_at_start[:] = state["frozen_at_start"]
         warnings[:] = state["warnings"]
         history_steps[:] = state["history_steps"]

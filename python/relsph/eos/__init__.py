@@ -35,7 +35,7 @@ EOS_TYPES = ("conformal", "conformal_diagonal", "tanh_conformal", "lattice", "la
 RUNG_NAMES = ("lattice", "tanh_conformal", "conformal", "conformal_diagonal")
 STATUS_NAMES = ("ok", "not_converged", "outside_domain", "invalid")
 
-_LATTICE_KEYS = ("T_switch", "dT_switch", "mu_over_T_max", "tolerance")
+_LATTICE_KEYS = ("T_switch", "dT_switch", "mu_over_T_max", "tolerance", "solver")
 _LADDER_KEYS = ("T_match", "mu_over_T_match", "Tc", "Ts")
 
 
@@ -44,7 +44,8 @@ def make_eos(type: str, table: Optional[Union[str, Path]] = None, **params: Any)
 
     conformal, conformal_diagonal: c, T0 [GeV], mu0 (3 values, GeV)
     tanh_conformal: c, T0, mu0, Tc, Ts [GeV]
-    lattice: table (path; default: the cached table), T_switch, dT_switch [GeV], mu_over_T_max, tolerance
+    lattice: table (path; default: the cached table), T_switch, dT_switch [GeV], mu_over_T_max, tolerance,
+    solver (newton, gsl, newton_only, gsl_only)
     ladder: the lattice parameters plus T_match [GeV], mu_over_T_match, Tc, Ts [GeV]
     """
     from .. import _core
@@ -89,6 +90,7 @@ def engine_eos(eos_cfg: Any, charged: bool):
         "T_switch": float(eos_cfg.T_switch),
         "dT_switch": float(eos_cfg.dT_switch),
         "mu_over_T_max": float(eos_cfg.mu_over_T_max),
+        "solver": str(eos_cfg.solver),
     }
     if not eos_cfg.fallback:
         return make_eos("lattice", table=eos_cfg.table, **lattice)
