@@ -223,7 +223,7 @@ def test_engine_state_round_trip_and_checks() -> None:
 def test_ladder_rung_changes_resume_bit_identical() -> None:
     """The EoS ladder's per-particle state (rung, rung changes and the entropy they added, the
     warm start of the next inversion) is in the saved state: the mu_B/T = 5 Bjorken run of
-    tests/test_eos_ladder_switch.py saved at tau = 0.75 fm/c, in the middle of its rung changes
+    tests/physics/test_eos_ladder_switch.py saved at tau = 0.75 fm/c, in the middle of its rung changes
     (0.62 to 0.89 fm/c), and resumed in a fresh engine ends bit for bit as the uninterrupted run."""
     from relsph.eos import make_eos
 
