@@ -13,7 +13,7 @@ from relsph.eos import load_table, make_eos
 
 def bjorken(eos: Any, T0: float, mu_over_T: float, dt: float = 0.0, tau_end: float = 1.6,
             integrator: str = "rk2") -> tuple[Any, dict, dict]:
-    """The (1+1)D Milne flow of tests/test_stress.py::lattice_bjorken, optionally at a fixed step."""
+    """The (1+1)D Milne flow of tests/physics/test_stress.py::lattice_bjorken, optionally at a fixed step."""
     s = _core.Settings()
     s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
     s.time.dt, s.time.integrator = dt, integrator

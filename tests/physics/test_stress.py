@@ -300,7 +300,7 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
       fm/c; the message names the limit and the particle that sets it) or, on other machines,
       a particle's entropy turns non-positive first: which one depends on round-off in libm (a
       Xeon: collapse after 2 steps; an AMD EPYC: non-positive entropy of particle 586 after 3130
-      steps; tests/test_failure_report.py, which checks the report of either).
+      steps; tests/io/test_failure_report.py, which checks the report of either).
     A fixed engine ends both with a result (conservation checked) or names particle and cause."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:

@@ -113,3 +113,20 @@ def test_every_test_module_is_in_a_layer() -> None:
     outside = [str(p.relative_to(ROOT)) for p in modules if p.parent.parent != ROOT / "tests" or p.parent.name not in LAYERS]
     assert modules and not outside, outside
     assert {p.parent.name for p in modules} == set(LAYERS)
+
+
+TEST_FILE_REFERENCE = re.compile(r"\btests/(?:[a-z]+/)*test_\w+\.py")
+
+
+def test_referenced_test_files_exist() -> None:
+    """Docs, comments and docstrings that name a test file name one that exists (tests move
+    between layers; a stale path sends the reader nowhere)."""
+    missing = []
+    for top in ("docs", "python", "cpp", "tests", "benchmarks", "input"):
+        for p in sorted((ROOT / top).rglob("*")):
+            if p.suffix not in {".md", ".py", ".hpp", ".cpp", ".yaml", ".txt", ".pyi"} or "results" in p.parts:
+                continue
+            for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
+                missing += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in TEST_FILE_REFERENCE.findall(line)
+                            if not (ROOT / m).is_file()]
+    assert not missing, "\n".join(missing)
