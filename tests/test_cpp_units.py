@@ -48,7 +48,8 @@ def test_every_unit_test_is_built() -> None:
 @pytest.mark.parametrize("name", unit_tests())
 def test_cpp_unit(cpp_build: tuple[str, str, Path], name: str, variant: str) -> None:
     """test_sources: weights sum to 1 (1e-14), totals = loss (1e-12), loss rate, deposition
-    directions, slab factor, switches, deposit windows, validation messages."""
+    directions, slab factor, switches, deposit windows, validation messages, medium_entropy (local reads
+    a bump at the jet, undisturbed the medium ahead to 1e-3), the cap that spends a jet at exactly 0."""
     cmake, ctest, build = cpp_build
     target = f"{name}_{variant}"
     _run([cmake, "--build", str(build), "--target", target])

@@ -1,7 +1,7 @@
-"""freezeout.skip_dead: particles that have frozen out and have no unfrozen particle
-within reach stop being evolved as fluid and stream freely. The live fluid and the freeze-out
-surface barely change (a dead particle that a live one reaches again comes back with the state it
-had when it died, where free streaming has taken it)."""
+"""freezeout.skip_dead: particles whose whole cluster has frozen out stop being evolved as fluid
+and stream freely (docs/physics.md §9.3). The live fluid and the freeze-out surface do not change
+(a dead particle that a live one reaches again comes back with the state it had when it died,
+where free streaming has taken it)."""
 
 from __future__ import annotations
 
@@ -54,36 +54,5 @@ def test_skip_dead_keeps_the_surface(run_hydro: Any) -> None:
     assert np.all(runs[True].at(3.0)["frozen"] == 1)
 
 
-def test_dead_particles_stream_freely(run_hydro: Any) -> None:
-    """A dead particle no longer interacts: it moves on a straight line with its last u (a
-    particle held in place would be a wall for the live fluid). The outermost corner of the
-    Gubser grid is below T_fo from the start and far from any live particle."""
-    cfg = copy.deepcopy(BASE)
-    cfg["freezeout"]["skip_dead"] = True
-    cfg["time"] = {"tau_end": 1.2, "dt": 0.02}
-    cfg["output"] = {"times": [1.1, 1.2]}
-    run = run_hydro(cfg, "stream")
-    (t0, a), (t1, b) = run.snapshots[1:]  # dead in every step in between (from step 2 on)
-    corner = int(np.argmax(np.sum(a["position"] ** 2, axis=1)))
-    u = a["u"][corner]
-    np.testing.assert_array_equal(b["u"][corner], u)
-    v = u / np.sqrt(1.0 + u @ u)
-    np.testing.assert_allclose(b["position"][corner], a["position"][corner] + v * (t1 - t0), rtol=0, atol=1e-12)
-    assert np.linalg.norm(v) > 0.2  # it does move (Gubser flow at r = 7 fm: v = 0.27)
-
-
-def test_dead_count_is_reported() -> None:
-    from relsph.config import config_from_dict
-    from relsph.ic import build_initial_conditions
-    from relsph.run import initialise_arguments, make_engine
-
-    cfg = copy.deepcopy(BASE)
-    cfg["freezeout"]["skip_dead"] = True
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
-    sim.advance(1.2)
-    first = sim.dead
-    sim.advance(2.0)
-    assert 0 < first < sim.dead <= sim.n_particles
+# Free streaming of dead particles and the dead count: tests/test_skip_dead.py (a Gubser grid
+# is one cluster, so none of its particles dies while any of it is unfrozen).

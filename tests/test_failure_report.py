@@ -42,17 +42,19 @@ def brute_force_neighbours(position: np.ndarray, a: int, h: float) -> set[int]:
 
 
 def test_non_positive_entropy_on_a_lumpy_navier_stokes_start(tmp_path: Path) -> None:
-    """TRENTo-like event (521 particles), eta/s = 0.2 from Navier-Stokes: the first step (0.6 ->
-    0.7 fm/c) drives the edge particle 5 to s < 0 with sqrt(pi:pi)/P = 135 (engine message). The
-    last good state is the initial one (snapshot 0); the report holds the particle's positive s
-    before and negative s after, its 18 kernel neighbours, and the shear inverse Reynolds number
-    as the largest term."""
-    line, out = run_cli(trento_run(trento_event(tmp_path), 1.0, {**VISCOUS, "initial": "navier_stokes"}), tmp_path, "ns")
-    assert line.startswith("relsph: engine: non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1 ")
+    """TRENTo-like event (521 particles), eta/s = 0.2 from the unbounded Navier-Stokes start
+    (hydro.navier_stokes_bound 0; the default bound runs it, tests/test_viscous_start.py): the first
+    step (0.6 -> 0.662096 fm/c, set by the deformation limit: its acceleration term sees the
+    lumpy state's pressure gradients; before that term the step was dt_max, to 0.7) drives the edge
+    particle 5 to s < 0 with sqrt(pi:pi)/P = 335 (engine message). The last good state is the
+    initial one (snapshot 0); the report holds the particle's positive s before and negative s
+    after, its 18 kernel neighbours, and the shear inverse Reynolds number as the largest term."""
+    line, out = run_cli(trento_run(trento_event(tmp_path), 1.0, {**VISCOUS, "initial": "navier_stokes", "navier_stokes_bound": 0.0}), tmp_path, "ns")
+    assert line.startswith("relsph: engine: non-positive entropy of particle 5 at tau = 0.662096 fm/c after step 1 ")
     assert "the viscous stresses exceed the pressure" in line
     assert "the last good state (tau = 0.6 fm/c, step 0)" in line
     f = out["failure"]
-    assert (f["cause"], f["particle"], f["tau"], f["step"]) == ("non_positive_entropy", 5, 0.7, 1)
+    assert (f["cause"], f["particle"], f["tau"], f["step"]) == ("non_positive_entropy", 5, 0.662096, 1)
     assert (f["tau_last_good"], f["step_last_good"]) == (0.6, 0)
     assert f["message"] == out["run"]["status"].removeprefix("failed: ")
     assert len(out["snapshots"]) == len(out["conservation"]["tau"]) == 1  # the initial state is the last good one
@@ -61,7 +63,7 @@ def test_non_positive_entropy_on_a_lumpy_navier_stokes_start(tmp_path: Path) -> 
     assert f["failed_fields"]["entropy_density"] < 0
     assert f["largest_term"] == "inverse_reynolds_shear"
     assert f["largest_term_value"] == f["failed_fields"]["inverse_reynolds_shear"] > 100
-    assert f["step_limits"]["limiter"] == "dt_max" and f["limiter"] == "dt_max"
+    assert f["step_limits"]["limiter"] == "deformation" and f["limiter"] == "deformation"
     h = yaml.safe_load(out["config"])["sph"]["h"]
     nb = f["neighbours"]
     assert set(nb["index"].tolist()) == brute_force_neighbours(first["position"], 5, h)
@@ -72,7 +74,8 @@ def test_non_positive_entropy_on_a_lumpy_navier_stokes_start(tmp_path: Path) -> 
 
 def test_failure_after_steps_keeps_the_state_before_the_failing_step(tmp_path: Path) -> None:
     """The same event with a buffer of cutoff-density particles, eta/s = 0.2 from pi = 0: near
-    tau = 0.7 fm/c the buffer's Knudsen numbers reach ~1e8 and the run ends in a collapse of the
+    tau = 0.61 fm/c (0.7 before the deformation limit saw the acceleration: the steps are shorter
+    from the start, measured step 970 at tau = 0.6107 on a Xeon) the buffer's Knudsen numbers reach ~1e8 and the run ends in a collapse of the
     adaptive step (deformation limit) or in a non-positive entropy, whichever comes first; which,
     and at which step, depends on round-off in libm and so on the machine (a Xeon: collapse after
     2 steps; an AMD EPYC: non-positive entropy after 3130 steps). Either way the last good state
@@ -86,11 +89,13 @@ def test_failure_after_steps_keeps_the_state_before_the_failing_step(tmp_path: P
     assert f"the last good state (tau = {f['tau_last_good']:.6g} fm/c, step {f['step_last_good']})" in line
     last = out["snapshots"][-1]
     assert last.get("last_good") == 1 and last["tau"] == f["tau_last_good"]
-    assert f["tau_last_good"] == pytest.approx(0.7, abs=1e-3)
+    assert 0.6 < f["tau_last_good"] < 0.71
     assert len(out["snapshots"]) == len(out["conservation"]["tau"]) == 2
     assert out["conservation"]["tau"][-1] == last["tau"]
     assert f["fields"]["temperature"] == last["temperature"][f["particle"]]
-    assert f["step_limits"]["limiter"] == "deformation" and f["step_limits"]["deformation_rate"] > 1e5
+    # (measured on a Xeon: deformation rate 1.3e4 1/fm, sqrt(pi:pi)/P = 6.6e3 at the failure; 1e5 and
+    # 1e6 before the acceleration term made the steps shorter from the start)
+    assert f["step_limits"]["limiter"] == "deformation" and f["step_limits"]["deformation_rate"] > 1e3
     if f["cause"] == "time_step_collapsed":
         assert "adaptive time step collapsed to" in line and "set by the deformation limit" in line
         # the refused step did not change the state
@@ -98,7 +103,7 @@ def test_failure_after_steps_keeps_the_state_before_the_failing_step(tmp_path: P
         assert f["largest_term"] == "knudsen_shear" and f["largest_term_value"] > 1e10
     else:
         assert f["failed_fields"]["entropy_density"] <= 0 < f["fields"]["entropy_density"]
-        assert f["largest_term"].startswith(("inverse_reynolds", "knudsen")) and f["largest_term_value"] > 1e6
+        assert f["largest_term"].startswith(("inverse_reynolds", "knudsen")) and f["largest_term_value"] > 1e3
 
 
 def test_refused_fixed_dt(tmp_path: Path) -> None:

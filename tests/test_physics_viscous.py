@@ -306,7 +306,9 @@ def bjorken_config(hydro: dict[str, Any], eos: dict[str, Any] | None = None, tim
         "time": {"tau_end": times[-1]},
         "output": {"times": times},
         "eos": eos or {"type": "conformal"},
-        "hydro": {"initial": "navier_stokes", **hydro},
+        # the reference ODE starts from the first-order values: the unbounded start (at eta/s = 0.2
+        # pi^etaeta/P = 0.70 there would be bounded to 0.5, docs/physics.md §4.6)
+        "hydro": {"initial": "navier_stokes", "navier_stokes_bound": 0.0, **hydro},
     }
 
 

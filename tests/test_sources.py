@@ -380,8 +380,10 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     hot = np.count_nonzero(last["temperature"] > 0.15)
     assert 0 < r.isolated < 0.1 * elements and hot < 0.01 * r.particles
     # energy balance at every step, E + work - E0 - deposited (dead particles count with what
-    # they had when they died; docs/sources.md, "Violent jets"): measured at most 6.8e-3 while
-    # the jets deposit (tau <= 2.5), -1.9e-3 at tau = 3.5 and -2.45e-2 at the end, of which the
+    # they had when they died; docs/sources.md, "Violent jets"): measured at most 1.30e-2 while
+    # the jets deposit (tau <= 2.5; the second step, as without skip_dead, where the regulator
+    # scales back the initial pi next to the jets' start; 6.8e-3 while dead particles could border
+    # evolved ones, whose energy loss offset part of it), -1.9e-3 at tau = 3.5 and -2.45e-2 at the end, of which the
     # regulator's rescaling of pi is -9.57 GeV (-1.0e-2) and dead particles coming back to life
     # -7.76 GeV (-8.1e-3, nearly all in one revival at tau ~ 6.2); the rest (time stepping and
     # the jets' coupling) is at most 6.4e-3. (Before the viscous gradients were taken of
@@ -392,8 +394,8 @@ def test_500_GeV_dijet_in_viscous_hydro_runs_to_freezeout(run_hydro: Any) -> Non
     balance = step_energy_balance(steps)
     rest = step_energy_balance(steps, accounted=True)
     early = steps["tau"] <= 2.5
-    assert np.max(np.abs(balance[early])) < 1e-2
-    assert np.max(np.abs(balance[steps["tau"] <= 4.0])) < 1e-2
+    assert np.max(np.abs(balance[early])) < 1.5e-2
+    assert np.max(np.abs(balance[steps["tau"] <= 4.0])) < 1.5e-2
     assert np.max(np.abs(balance)) < 0.04
     assert np.max(np.abs(rest)) < 1e-2
     scale = steps["energy"][0] + steps["deposited_energy"][-1]

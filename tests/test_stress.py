@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+import h5py
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -237,20 +238,8 @@ def test_white_noise_viscous(tmp_path: Path, run_hydro: Any) -> None:
     assert 0.0 < s[-1] / s[0] - 1 < 0.05
 
 
-def test_white_noise_navier_stokes_start_collapses_the_step(tmp_path: Path) -> None:
-    """The same viscous noise started from Navier-Stokes pi (the engine's gradients of the noise):
-    a clear one-line error today, the step collapses at tau = 1.15 fm/c, set by the deformation
-    limit (a deformation rate of ~1e9 1/fm at one particle, named). A fixed engine bounds pi or
-    resolves the edge and ends the run with conservation checked."""
-    hydro = {**VISCOUS, "initial": "navier_stokes"}
-    with pytest.raises(RunError, match=ENGINE_ERROR) as err:
-        run_config(grid_run(white_noise(tmp_path, 1, 1.0), 3.0, hydro), tmp_path / "ns.h5")
-    assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.15\d* fm/c, set by the "
-        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\)\) [0-9.e+-]+ 1/fm of particle \d+\); the last good state \(tau = 1\.15\d* fm/c, step \d+\) and a failure report "
-        r"\(group failure\) are in .*ns\.h5$",
-        one_line(err.value),
-    ), str(err.value)
+# The same viscous noise from the (default) Navier-Stokes start: tests/test_viscous_start.py (it
+# collapsed the step at tau = 1.15 fm/c while the start was unbounded).
 
 
 def trento_event(tmp_path: Path, seed: int = 1) -> Path:
@@ -293,41 +282,52 @@ def test_trento_lumpy_ideal_and_viscous(tmp_path: Path, run_hydro: Any) -> None:
 
 def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     """Two viscous lumpy starts that fail today, each with one line naming the time:
-    - pi from Navier-Stokes: "non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1"
-      (the edge particle's gradients are those of the cutoff; the message blames viscous stresses
-      and suggests the regulator, not the actual cause);
+    - pi from the unbounded Navier-Stokes start (navier_stokes_bound 0; the default bound runs it,
+      tests/test_viscous_start.py): "non-positive entropy of particle 5 at tau = 0.662096 fm/c
+      after step 1" (0.7 before the deformation limit saw the acceleration; the edge particle's
+      gradients are those of the cutoff);
     - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-14 fm/c at
-      tau = 0.7); the message names the limit and the particle that sets it.
+      tau = 0.7) or a buffer particle's entropy goes negative near tau = 0.61; the message names
+      the limit or the particle.
     A fixed engine ends both with a result (conservation checked) or names particle and cause."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:
-        run_config(trento_run(event, 1.0, {**VISCOUS, "initial": "navier_stokes"}), tmp_path / "a.h5")
+        run_config(trento_run(event, 1.0, {**VISCOUS, "initial": "navier_stokes", "navier_stokes_bound": 0.0}), tmp_path / "a.h5")
     assert one_line(err.value).startswith(
-        "relsph: engine: non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1 "
+        "relsph: engine: non-positive entropy of particle 5 at tau = 0.662096 fm/c after step 1 "
     )
     with pytest.raises(RunError) as err:
         run_config(trento_run(event, 1.0, VISCOUS, buffer=True), tmp_path / "b.h5")
+    # which of the two failures comes first depends on round-off (tests/test_failure_report.py);
+    # measured on a Xeon: non-positive entropy of particle 569 after step 970 at tau = 0.6107
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.7 fm/c, set by the "
-        r"(CFL|relaxation|deformation) limit \(.* of particle \d+", one_line(err.value)
+        r"relsph: engine: (adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.(6|7)\d* fm/c, set by the "
+        r"(CFL|relaxation|deformation) limit \(.* of particle \d+|non-positive entropy of particle \d+ at tau = "
+        r"0\.(6|7)\d* fm/c after step \d+ )", one_line(err.value)
     ), str(err.value)
 
 
 def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (11^3 = 1331 particles, steps 0.4 fm and 0.2 in eta). Ideal to
     tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0): today the
-    first step (dt = dt_max = 0.1) ends in "non-positive entropy of particle 20 at tau = 1.1 fm/c
-    after step 1"; a fixed engine (a step limited by the relaxation and deformation limits before it is
-    taken) evolves it with conservation checked."""
+    adaptive step collapses after 1284 steps at tau = 1.00139 fm/c, set by the deformation limit
+    (1.5e9 1/fm at particle 838, e = 1e-8 of the peak: the noise's near-vacuum cells are crushed by
+    their neighbours). Before the deformation limit saw the acceleration the first step (dt_max =
+    0.1) ended in "non-positive entropy of particle 20 at tau = 1.1 fm/c after step 1". The default
+    (bounded Navier-Stokes) start fails too (tests/test_viscous_start.py); the milder noise of
+    power 1 runs from either."""
     grid = white_noise(tmp_path, 3, 2.0, dimension=3, n=11)
     ideal = run_hydro(grid_run(grid, 1.5, dimension=3), "m3")
     assert ideal.result.particles == 1331
     assert ideal.energy_drift() < 2e-3 and ideal.momentum_drift() < 5e-4
     with pytest.raises(RunError) as err:
         run_config(grid_run(grid, 1.3, VISCOUS, dimension=3), tmp_path / "m3v.h5")
-    assert one_line(err.value).startswith(
-        "relsph: engine: non-positive entropy of particle 20 at tau = 1.1 fm/c after step 1 "
-    )
+    assert re.match(
+        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00139 fm/c, set by the "
+        r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\), sqrt\(f \|du/dtau\|/l\)\) "
+        r"[0-9.e+-]+ 1/fm of particle 838\)",
+        one_line(err.value),
+    ), one_line(err.value)
 
 
 # ------------------------------------------------------------------------------ viscosity
@@ -461,19 +461,25 @@ def test_500_GeV_and_2_TeV_jets(run_hydro: Any) -> None:
 
 
 @pytest.mark.slow
-def test_spent_jet_overshoots_zero(run_hydro: Any) -> None:
+def test_spent_jet_ends_at_zero(run_hydro: Any) -> None:
     """A 500 GeV di-jet with dE/dl = 3000 GeV/fm s/s0 is spent within 0.007 fm/c of its start: the
-    deposit heats the fluid, s at the jet grows, so does the loss. Today the last step removes
-    74.4 GeV from a jet that has 16.1 GeV: each jet ends at -58.25 GeV, 2 x 558.25 GeV are
-    deposited (11165 per unit eta), and the per-step balance is off by 0.68 (at worst 1.17).
-    A fixed engine caps the loss of a step at the jet's remaining energy (jet energy >= 0,
-    deposited = 2 x 500 / 0.1 = 10000 per unit eta) and resolves the runaway in time."""
+    deposit heats the fluid, s at the jet grows, so does the loss. Each step's loss is capped at the
+    energy the jet had at the step's start (cpp/include/relsph/sources.hpp, JET EXHAUSTION): each jet
+    ends at exactly 0 (before the cap: -58.25 GeV, 2 x 558.25 GeV deposited), 2 x 500 / 0.1 = 10000
+    GeV per unit eta are deposited, and no record has a negative energy. Measured: 361 steps, last
+    active record at tau = 1.0066. The per-step energy balance stays off by 0.70 at the end (at
+    worst 1.12), as before the cap: that is the viscous fluid's response to 10 TeV per unit eta in
+    77 GeV of fluid (the regulator acts 25796 times, 53 GeV), not the jets' bookkeeping, which is
+    exact."""
     run = run_hydro(jet_run(500.0, 1.15, dEdl0=3000.0), "spent")
     c = run.conservation
     assert run.result.status == "ok"
-    np.testing.assert_allclose(c["jet_energy"][-1], -58.25, atol=0.05)
-    assert c["deposited_energy"][-1] == pytest.approx((1000.0 - c["jet_energy"][-1].sum()) / 0.1, rel=1e-12)
-    assert step_energy_balance(run.result.conservation_steps)[-1] == pytest.approx(0.68, abs=0.02)
+    np.testing.assert_array_equal(c["jet_energy"][-1], 0.0)
+    assert c["deposited_energy"][-1] == pytest.approx(10000.0, rel=1e-12)
+    with h5py.File(run.result.output, "r") as f:
+        energy, active, tau = f["sources/energy"][()], f["sources/active"][()], f["sources/tau"][()]
+    assert np.all(energy >= 0.0) and tau[active == 1].max() < 1.01
+    assert step_energy_balance(run.result.conservation_steps)[-1] == pytest.approx(0.70, abs=0.03)
 
 
 # ------------------------------------------------------------------------------ lattice EoS

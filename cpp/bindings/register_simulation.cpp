@@ -71,6 +71,8 @@ relsph::JetSource jet_from_dict(const py::dict& d) {
   j.slab_width = get<double>(d, "slab_width", j.slab_width);
   j.flow_factor = get<bool>(d, "flow_factor", j.flow_factor);
   if (d.contains("deposition")) j.deposition = relsph::parse_deposition(d["deposition"].cast<std::string>(), j.key + ".deposition");
+  if (d.contains("medium_entropy"))
+    j.medium = relsph::parse_medium_entropy(d["medium_entropy"].cast<std::string>(), j.key);
   return j;
 }
 
@@ -199,7 +201,8 @@ void register_simulation(py::module_& m) {
       .def_readwrite("diffusion", &HydroSettings::diffusion)
       .def_readwrite("shear", &HydroSettings::shear)
       .def_readwrite("bulk", &HydroSettings::bulk)
-      .def_readwrite("regulator", &HydroSettings::regulator);
+      .def_readwrite("regulator", &HydroSettings::regulator)
+      .def_readwrite("navier_stokes_bound", &HydroSettings::navier_stokes_bound);
   py::class_<FreezeoutSettings>(m, "FreezeoutSettings", "Engine settings of the freezeout section.")
       .def(py::init<>())
       .def_readwrite("criterion", &FreezeoutSettings::criterion)
@@ -288,7 +291,7 @@ void register_simulation(py::module_& m) {
           py::arg("jets"), py::arg("deposits") = py::list(),
           "Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy "
           "[GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition "
-          "jet_velocity|fluid_velocity) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), "
+          "jet_velocity|fluid_velocity, flow_factor, medium_entropy local|undisturbed) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), "
           "duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.")
       .def(
           "source_history",
@@ -386,7 +389,7 @@ void register_simulation(py::module_& m) {
              return d;
            },
            "What bounds the step now: length [fm] = min(h, tau h_eta); the fastest signal_speed [c], the "
-           "shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma)) "
+           "shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)) "
            "[1/fm] with the particle (input index, -1: none) of each; adaptive_dt [fm/c] and its limiter "
            "(cfl, relaxation, deformation, dt_max).")
       .def("snapshot", [](PySimulation& self) { return fields_to_dict(self.impl->snapshot()); },

@@ -203,6 +203,9 @@ void check_common(const Settings& s) {
   check_nonnegative("hydro.regulator.max_inverse_reynolds", s.hydro.regulator.max_inverse_reynolds);
   FreezeoutCriterion::parse(s.freezeout.criterion, s.freezeout.value);
   check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.hydro.regulator.max_bulk_inverse_reynolds);
+  if (!(s.hydro.navier_stokes_bound >= 0.0 && s.hydro.navier_stokes_bound <= 1.0))
+    throw Error("hydro.navier_stokes_bound must be in [0, 1] (0 = unbounded), got " +
+                format_number(s.hydro.navier_stokes_bound));
   parse_rk_method(s.time.integrator);
   if (s.threads < 0) throw Error("threads must be >= 0, got " + std::to_string(s.threads));
   if (s.threads > 0) omp_set_num_threads(s.threads);

@@ -237,6 +237,9 @@ class Simulation final : public SimulationBase {
         }
         if (settings_.time.dt > 0.0) check_fixed_step(settings_.time.dt);
         double dt = settings_.time.dt > 0.0 ? settings_.time.dt : cfl_step();
+        // No jet may lose more in the first stage than it has (sources.hpp, JET EXHAUSTION).
+        const double jet_limit = sources_ ? sources_->jet_step_limit() : std::numeric_limits<double>::infinity();
+        dt = std::min(dt, jet_limit);
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
         if (sources_) {
           const double next = sources_->next_event_time(tau_);
@@ -247,7 +250,7 @@ class Simulation final : public SimulationBase {
           }
         }
         // Hit output times exactly; a last step within 1e-9 of dt is merged into this one.
-        if (dt >= remaining * (1.0 - 1e-9)) {
+        if (dt >= remaining * (1.0 - 1e-9) && remaining <= jet_limit) {
           dt = remaining;
           lands = true;
         } else if (settings_.time.dt <= 0.0 && dt > 0.5 * remaining) {
@@ -256,7 +259,23 @@ class Simulation final : public SimulationBase {
         return dt;
       };
       step_start_ = tau_;
-      const double dt = integrator_.step(tau_, particles_.state, rhs, choose_dt);
+      // The jets' energies at the step's start and the length the first stage assumes (the
+      // fixed dt, else the last step's): the cap of sources.hpp, JET EXHAUSTION.
+      struct StepGuard {
+        SourceSet* set;
+        ~StepGuard() {
+          if (set) set->end_step();
+        }
+      } guard{sources_ ? &*sources_ : nullptr};
+      if (sources_)
+        sources_->begin_step(particles_.layout.globals(particles_.state.data()) + kNumGlobals,
+                             settings_.time.dt > 0.0 ? settings_.time.dt : last_dt_);
+      auto chosen_dt = [&](double t) {
+        const double dt = choose_dt(t);
+        if (sources_) sources_->set_step_length(dt);
+        return dt;
+      };
+      const double dt = integrator_.step(tau_, particles_.state, rhs, chosen_dt);
       if (finished_) break;
       tau_ = lands ? tau_target : (std::isfinite(event) ? event : tau_ + dt);
       last_dt_ = dt;
@@ -534,6 +553,8 @@ class Simulation final : public SimulationBase {
     add("freezeout.frozen", frozen_);
     add("freezeout.dead", dead_);
     add("freezeout.dead_scratch", dead_scratch_);
+    add("freezeout.dead_cluster", dead_cluster_);
+    add("freezeout.dead_guess", dead_guess_);
     add("freezeout.skip_row", skip_row_);
     add("freezeout.crossing_wanted", crossing_wanted_);
     add("freezeout.crossing_value", crossing_value_);
@@ -1187,10 +1208,17 @@ class Simulation final : public SimulationBase {
 
   // ---------------------------------------------------------------- dead particles
 
-  /// A particle is dead when it has frozen out and no live (unfrozen) particle is in its
-  /// neighbour list (support + skin): it can no longer influence live fluid, so it stops being
-  /// evolved (its rates are zero, its EoS and viscous algebra are skipped) until a live particle
-  /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
+  /// A particle is dead when it has frozen out and its whole cluster -- the particles it is
+  /// connected to through neighbour lists (support + skin), directly or through others -- has
+  /// frozen out too and receives no source deposit: such a cluster exchanges nothing with live
+  /// fluid, so its particles stop being evolved (their rates are zero, their EoS and viscous
+  /// algebra are skipped) until a live particle comes within reach again. No pair ever joins a
+  /// dead and an evolved particle, so the evolved fluid conserves energy and momentum as without
+  /// skip_dead; a dead particle enters the totals with the energy and momentum it died with.
+  /// (Killing every frozen particle with no unfrozen neighbour, frozen evolved ones included,
+  /// left pairs of a dead and an evolved particle in the sums: the evolved one felt the dead
+  /// one's pressure, which felt nothing back, and an expanding viscous blob lost 6 % of its
+  /// energy; docs/physics.md §9.3.) Evaluated at the start of every step (freezeout.skip_dead).
   void mark_dead(const double* y) {
     const Index n = particles_.size();
     const bool rows_were_skipped = rows_to_skip() != nullptr;  // in the evaluation just done
@@ -1198,26 +1226,40 @@ class Simulation final : public SimulationBase {
     if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
     dead_.assign(n, 0);
     if (frozen_.size() != static_cast<std::size_t>(n)) return;
-    std::vector<std::uint8_t>& near = dead_scratch_;
-    near.assign(n, 0);
+    // Clusters by union-find over the pairs of the list (the root of each is its smallest
+    // index, so the result does not depend on the pair order).
+    std::vector<Index>& root = dead_cluster_;
+    root.resize(static_cast<std::size_t>(n));
+    for (Index a = 0; a < n; ++a) root[a] = a;
+    auto find = [&root](Index a) {
+      while (root[a] != a) {
+        root[a] = root[root[a]];
+        a = root[a];
+      }
+      return a;
+    };
     const auto& off = neighbours_.offsets();
     const auto& idx = neighbours_.indices();
     for (Index a = 0; a < n; ++a)
       for (Index p = off[a]; p < off[a + 1]; ++p) {
-        const Index b = idx[p];
-        if (!frozen_[b]) near[a] = 1;
-        if (!frozen_[a]) near[b] = 1;
+        const Index ra = find(a), rb = find(idx[p]);
+        if (ra != rb) root[std::max(ra, rb)] = std::min(ra, rb);
       }
-    // a particle a source deposits into is alive (what it receives must go into its state)
+    // A cluster is live if it holds an unfrozen particle or one a source deposits into (what
+    // it receives must go into its state).
+    std::vector<std::uint8_t>& live = dead_scratch_;
+    live.assign(n, 0);
+    for (Index a = 0; a < n; ++a)
+      if (!frozen_[a]) live[find(a)] = 1;
     if (sources_ && source_dP_.size() >= static_cast<std::size_t>(n))
       for (Index a = 0; a < n; ++a)
-        if (source_dP_[a] != 0.0) near[a] = 1;
+        if (source_dP_[a] != 0.0) live[find(a)] = 1;
     if (sources_ && source_dN_.size() >= static_cast<std::size_t>(3 * n))
       for (Index a = 0; a < 3 * n; ++a)
-        if (source_dN_[a] != 0.0) near[a % n] = 1;
+        if (source_dN_[a] != 0.0) live[find(a % n)] = 1;
     Index count = 0;
     for (Index a = 0; a < n; ++a) {
-      dead_[a] = frozen_[a] && !near[a];
+      dead_[a] = frozen_[a] && !live[find(a)];
       count += dead_[a];
     }
     dead_count_ = count;
@@ -1227,6 +1269,14 @@ class Simulation final : public SimulationBase {
     dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
     for (Index a = 0; a < n; ++a)
       if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
+    // The warm start of an iterative EoS inversion (charged_thermo_pass) that a particle dies
+    // with: it restarts from it when it revives, whatever a refresh (snapshot) computed for it in
+    // between, so that a snapshot does not change the evolution.
+    if (ceos_) {
+      dead_guess_.resize(static_cast<std::size_t>(kDeadGuess) * n);
+      for (Index a = 0; a < n; ++a)
+        if (dead_[a] && !was_dead_[a]) swap_dead_guess(a, true);
+    }
     // A particle that revives was skipped in the evaluation just done: its EoS, stresses (and,
     // where its row was skipped, sigma*) are those of its death. Bring them up to date before
     // the totals and the jets read them, and count the jump of its energy from the one it was
@@ -1241,6 +1291,9 @@ class Simulation final : public SimulationBase {
       density_pass(y, tau_, revival_rates_.data());
       skip_row_builds_ = builds;
     }
+    if (ceos_ && dead_guess_.size() == static_cast<std::size_t>(kDeadGuess) * n)
+      for (Index a = 0; a < n; ++a)
+        if (was_dead_[a] && !dead_[a]) swap_dead_guess(a, false);
     thermo_pass(y, tau_);
     double term[1 + D];
     for (Index a = 0; a < n; ++a)
@@ -1249,6 +1302,21 @@ class Simulation final : public SimulationBase {
         revival_energy_ += term[0] - dead_totals_[a];
       }
     revivals_ += revived;
+  }
+
+  /// The warm start of particle a's EoS inversion (T, mu_B,S,Q, s, c_s^2: what charged_thermo_pass
+  /// starts from) into dead_guess_ (store) or back from it.
+  static constexpr int kDeadGuess = 6;
+  void swap_dead_guess(Index a, bool store) {
+    const Index n = particles_.size();
+    auto& P = particles_;
+    double* fields[kDeadGuess] = {&P.temperature[a], &P.chemical_potential[a], &P.chemical_potential[n + a],
+                                  &P.chemical_potential[2 * n + a], &P.entropy_density[a], &P.sound_speed_squared[a]};
+    for (int f = 0; f < kDeadGuess; ++f) {
+      double& saved = dead_guess_[static_cast<std::size_t>(f) * n + a];
+      if (store) saved = *fields[f];
+      else *fields[f] = saved;
+    }
   }
 
   /// Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
@@ -1901,7 +1969,8 @@ class Simulation final : public SimulationBase {
 
   /// Initial pi and Pi: given (output layout, GeV/fm^3), or Navier-Stokes values
   /// pi = 2 eta sigma, Pi = -zeta theta from the engine's gradients (iterated, since sigma
-  /// depends on the acceleration, which depends on pi).
+  /// depends on the acceleration, which depends on pi), bounded where the gradients are not
+  /// resolved (hydro.navier_stokes_bound).
   void initialise_viscous(const double* shear_stress, const double* bulk_pressure, bool navier_stokes) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
@@ -1934,8 +2003,26 @@ class Simulation final : public SimulationBase {
         viscous::Kinematics kin;
         viscous::kinematics(p, acc, kin, p.corrected ? p.dudx_corrected : p.dudx);  // as the relaxation sees it
         static constexpr int ia[5] = {1, 1, 1, 2, 2}, ib[5] = {1, 2, 3, 2, 3};
-        for (int q = 0; q < kShear; ++q) next[q * n + a] = shear_on_ ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
-        next[kShear * n + a] = bulk_on_ ? -p.tc.zeta * kin.theta : 0.0;
+        double p5[kShear];
+        for (int q = 0; q < kShear; ++q) p5[q] = shear_on_ ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
+        double Pi = bulk_on_ ? -p.tc.zeta * kin.theta : 0.0;
+        // The bound (hydro.navier_stokes_bound, docs/physics.md §4.6): where the first-order
+        // stresses would take a principal pressure P + Pi + lambda_i below (1 - bound) P, pi and
+        // Pi are scaled down together to that point. |lambda_i| <= sqrt(2/3) sqrt(pi:pi) for a
+        // traceless pi, so (|Pi| + sqrt(2/3) sqrt(pi:pi)) / P <= bound is the condition.
+        const double bound = settings_.hydro.navier_stokes_bound;
+        if (bound > 0.0) {
+          double pi[4][4] = {};
+          if (shear_on_) viscous::reconstruct_shear<double>(p.u, p5, pi);
+          const double stress = std::abs(Pi) + std::sqrt(2.0 / 3.0) * std::sqrt(std::max(0.0, viscous::contract(pi, pi)));
+          if (stress > bound * p.P) {
+            const double f = bound * p.P / stress;
+            for (int q = 0; q < kShear; ++q) p5[q] *= f;
+            Pi *= f;
+          }
+        }
+        for (int q = 0; q < kShear; ++q) next[q * n + a] = p5[q];
+        next[kShear * n + a] = Pi;
       }
       for (Index a = 0; a < n; ++a) {
         for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] = next[q * n + a];
@@ -2274,7 +2361,7 @@ class Simulation final : public SimulationBase {
 
   /// The quantities that bound the step, reduced over the evolved particles (particle indices
   /// are left at -1: limiting_particles() finds them when a message or a query needs them).
-  StepLimits limit_values() const {
+  StepLimits limit_values(bool acceleration = true) const {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
@@ -2288,7 +2375,7 @@ class Simulation final : public SimulationBase {
       if constexpr (Viscous) {
         if (shear) relax = std::min(relax, P.tau_pi[a]);
         if (bulk) relax = std::min(relax, P.tau_Pi[a]);
-        strain = std::max(strain, deformation_rate_of(a));
+        strain = std::max(strain, deformation_rate_of(a, acceleration));
       }
     }
     if constexpr (Charged)
@@ -2310,9 +2397,23 @@ class Simulation final : public SimulationBase {
     const double v = std::sqrt(u2) / particles_.gamma[a];
     return eom::signal_speed(v, std::sqrt(particles_.sound_speed_squared[a]));
   }
-  /// Deformation rate in the fluid frame: max(|theta|, sqrt(sigma:sigma)) [1/fm].
-  double deformation_rate_of(Index a) const {
-    return std::max(std::abs(particles_.expansion_rate[a]), std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])));
+  /// Deformation rate [1/fm]: max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)), f =
+  /// time.deformation_factor, l = min(h, tau h_eta). The last term is the deformation the
+  /// acceleration builds within the step: velocities that differ by |du/dtau| dt over a kernel
+  /// length deform by |du/dtau| dt^2/l in a step, which stays below f for dt <= f/rate (the SPH
+  /// force condition dt ~ sqrt(l/|a|), Monaghan 1992). It matters where the fluid starts at rest
+  /// but far from equilibrium (lumpy initial states: theta = sigma = 0 at the first step).
+  /// (acceleration = false: the first two only, the fixed step's stability bound.)
+  double deformation_rate_of(Index a, bool acceleration = true) const {
+    const double plain = std::max(std::abs(particles_.expansion_rate[a]), std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])));
+    if (!acceleration) return plain;
+    const Index n = particles_.size();
+    double a2 = 0.0;
+    for (int k = 0; k < D; ++k) a2 += particles_.acceleration[k * n + a] * particles_.acceleration[k * n + a];
+    double length = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
+    const double built = std::sqrt(settings_.time.deformation_factor * std::sqrt(a2) / length);
+    return std::max(plain, built);
   }
   double diffusion_relaxation_time_of(Index a) const {
     double kappa[3][3], tau_V;
@@ -2320,7 +2421,7 @@ class Simulation final : public SimulationBase {
     return tau_V;
   }
   /// The (user-index) particles that set each limit of lim (exact matches of the reduced values).
-  void limiting_particles(StepLimits& lim) const {
+  void limiting_particles(StepLimits& lim, bool acceleration = true) const {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
@@ -2331,7 +2432,7 @@ class Simulation final : public SimulationBase {
         if (lim.relaxation_particle < 0 && ((shear_on_ && particles_.tau_pi[a] == lim.relaxation_time) ||
                                             (bulk_on_ && particles_.tau_Pi[a] == lim.relaxation_time)))
           lim.relaxation_particle = user_index(a);
-        if (lim.deformation_particle < 0 && deformation_rate_of(a) == lim.deformation_rate)
+        if (lim.deformation_particle < 0 && deformation_rate_of(a, acceleration) == lim.deformation_rate)
           lim.deformation_particle = user_index(a);
       }
       if constexpr (Charged)
@@ -2342,7 +2443,7 @@ class Simulation final : public SimulationBase {
 
   /// Adaptive step: cfl times the shortest kernel length over the fastest signal; viscous
   /// runs also resolve the fastest relaxation: dt <= relaxation_factor min(tau_pi, tau_Pi),
-  /// and the fastest deformation: dt <= deformation_factor / max(|theta|, sqrt(sigma:sigma)).
+  /// and the fastest deformation: dt <= deformation_factor / deformation_rate_of (which includes the acceleration).
   double adaptive_step(const StepLimits& lim, const char** limiter) const {
     const double smax = lim.signal_speed, relax = lim.relaxation_time, strain = lim.deformation_rate;
     double dt = smax > 0.0 ? settings_.time.cfl * lim.length / smax : settings_.time.dt_max;
@@ -2366,7 +2467,9 @@ class Simulation final : public SimulationBase {
   }
 
   /// Which limit, its value and the particle that sets it, for messages.
-  std::string describe_limit(const StepLimits& lim, const std::string& limiter) const {
+  /// acceleration: whether the deformation rate includes the acceleration term (the adaptive
+  /// step's; the fixed step's stability bound leaves it out).
+  std::string describe_limit(const StepLimits& lim, const std::string& limiter, bool acceleration = true) const {
     auto particle = [](Index p) { return p >= 0 ? "particle " + std::to_string(p) : std::string("no particle"); };
     if (limiter == "cfl")
       return "CFL limit (signal speed " + format_number(lim.signal_speed) + " of " + particle(lim.signal_particle) +
@@ -2375,8 +2478,9 @@ class Simulation final : public SimulationBase {
       return "relaxation limit (relaxation time " + format_number(lim.relaxation_time) + " fm/c of " +
              particle(lim.relaxation_particle) + ")";
     if (limiter == "deformation")
-      return "deformation limit (deformation rate max(|theta|, sqrt(sigma:sigma)) " + format_number(lim.deformation_rate) +
-             " 1/fm of " + particle(lim.deformation_particle) + ")";
+      return std::string("deformation limit (deformation rate max(|theta|, sqrt(sigma:sigma)") +
+             (acceleration ? ", sqrt(f |du/dtau|/l))" : ")") + " " + format_number(lim.deformation_rate) + " 1/fm of " +
+             particle(lim.deformation_particle) + ")";
     return "time.dt_max";
   }
 
@@ -2398,7 +2502,7 @@ class Simulation final : public SimulationBase {
   /// RK2's interval is [-2, 0], RK3's and RK4's reach further) and dt <= 1 / deformation rate
   /// (no particle deforms by order one in a step). Checked before every fixed step.
   void check_fixed_step(double dt) const {
-    StepLimits lim = limit_values();
+    StepLimits lim = limit_values(false);  // the stability bound: no acceleration term
     const char* limiter = nullptr;
     double bound = std::numeric_limits<double>::infinity();
     if (lim.signal_speed > 0.0 && lim.length / lim.signal_speed < bound) {
@@ -2414,10 +2518,10 @@ class Simulation final : public SimulationBase {
       limiter = "deformation";
     }
     if (!(dt > bound)) return;
-    limiting_particles(lim);
+    limiting_particles(lim, false);
     throw Error("time.dt = " + format_number(dt) + " fm/c exceeds the stability bound " + format_number(bound) +
                 " fm/c of the explicit step at tau = " + format_number(tau_) + " fm/c, set by the " +
-                describe_limit(lim, limiter) + "; use the adaptive step (leave time.dt out) or a smaller time.dt");
+                describe_limit(lim, limiter, false) + "; use the adaptive step (leave time.dt out) or a smaller time.dt");
   }
 
  public:
@@ -2546,7 +2650,7 @@ class Simulation final : public SimulationBase {
     a.io(tau_), a.io(last_dt_), a.io(steps_), a.io(step_start_), a.io(timings_), a.io(initialised_);
     a.io(source_dP_), a.io(source_dN_);
     if (sources_) sources_->serialize_history(a);
-    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
+    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(dead_guess_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
     a.io(regulated_), a.io(regulator_pending_), a.io(regulator_energy_), a.io(revival_energy_), a.io(revivals_);
     a.io(revival_rates_), a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
     a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
@@ -2566,7 +2670,9 @@ class Simulation final : public SimulationBase {
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
   bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
   std::vector<std::uint8_t> dead_, dead_scratch_, was_dead_;
+  std::vector<Index> dead_cluster_;  ///< mark_dead's union-find roots
   std::vector<double> dead_totals_;  ///< energy and momentum of each dead particle at its death (stride n)
+  std::vector<double> dead_guess_;   ///< charged EoS: the warm start each dead particle died with (swap_dead_guess)
   std::vector<std::uint8_t> skip_row_;  ///< rows the pair passes skip (rows_to_skip)
   std::int64_t skip_row_builds_ = -1;   ///< the list build skip_row_ belongs to
   Index dead_count_ = 0;

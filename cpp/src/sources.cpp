@@ -49,6 +49,14 @@ const char* deposition_name(Deposition d) {
   return d == Deposition::JetVelocity ? "jet_velocity" : "fluid_velocity";
 }
 
+MediumEntropy parse_medium_entropy(const std::string& name, const std::string& key) {
+  if (name == "local") return MediumEntropy::Local;
+  if (name == "undisturbed") return MediumEntropy::Undisturbed;
+  throw Error(key + ".medium_entropy must be local or undisturbed, got '" + name + "'");
+}
+
+const char* medium_entropy_name(MediumEntropy m) { return m == MediumEntropy::Local ? "local" : "undisturbed"; }
+
 // ------------------------------------------------------------------------------------------
 // Sampling
 
@@ -177,6 +185,7 @@ SourceSet::SourceSet(const SourceGeometry& geometry, std::vector<JetSource> jets
     s.T_cut = units::gev_to_inverse_fm(j.T_cut);
     s.mode = j.deposition;
     s.flow_factor = j.flow_factor;
+    s.medium = j.medium;
     jet_int_.push_back(s);
   }
   for (const FileDeposit& d : deposits_) {
@@ -422,12 +431,50 @@ JetRecord SourceSet::evaluate_jet(int j, double tau, double tau_switch, const So
   jet_position(j, tau, r.position);
   r.energy = globals[jet_energy_slot(j)];
   if (!(tau_switch >= s.t_on)) return r;  // not formed yet: nothing evaluated
-  const auto p = probe(tau, r.position, s.h, in, true);
+  const auto p = jet_medium(j, tau, r.position, in);
   r.entropy_density = p[1];
   r.temperature = p[2];
-  r.active = r.energy > 0.0 && r.temperature > s.T_cut && p[0] > 0.0;
-  if (r.active) r.rate = r.entropy_density * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, p[0], in) : 1.0);
+  r.active = has_energy(j, r.energy) && r.temperature > s.T_cut && p[0] > 0.0;
+  if (r.active)
+    r.rate = capped_loss(j, r.entropy_density * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, p[0], in) : 1.0));
   return r;
+}
+
+std::array<double, 3> SourceSet::jet_medium(int j, double tau, const double* x_jet, const SourceInput& in) {
+  const Internal& s = jet_int_[static_cast<std::size_t>(j)];
+  if (s.medium == MediumEntropy::Local) return probe(tau, x_jet, s.h, in, true);
+  const double d = 2.0 * (s.h + in.h);
+  double ahead[3] = {x_jet[0], x_jet[1], x_jet[2]};
+  for (int k = 0; k < 2; ++k) ahead[k] += d * s.n[k];
+  const auto medium = probe(tau, ahead, s.h, in, true);
+  const auto here = probe(tau, x_jet, s.h, in, false);  // the deposition weights at x_jet
+  return {here[0], medium[1], medium[2]};
+}
+
+void SourceSet::begin_step(const double* globals, double first_stage_length) {
+  const std::size_t J = jet_int_.size();
+  step_energy_.resize(J);
+  first_stage_loss_.assign(J, 0.0);
+  for (std::size_t j = 0; j < J; ++j) step_energy_[j] = globals[jet_energy_slot(static_cast<int>(j))];
+  step_length_ = first_stage_length;
+  in_step_ = true;
+}
+
+bool SourceSet::has_energy(int j, double E) const {
+  return in_step_ ? step_energy_[static_cast<std::size_t>(j)] > 0.0 : E > 0.0;
+}
+
+double SourceSet::capped_loss(int j, double loss) const {
+  if (!in_step_ || !(step_length_ > 0.0)) return loss;
+  return std::min(loss, step_energy_[static_cast<std::size_t>(j)] / step_length_);
+}
+
+double SourceSet::jet_step_limit() const {
+  double limit = kInf;
+  if (!in_step_) return limit;
+  for (std::size_t j = 0; j < first_stage_loss_.size(); ++j)
+    if (first_stage_loss_[j] > 0.0) limit = std::min(limit, step_energy_[j] / first_stage_loss_[j]);
+  return limit;
 }
 
 void SourceSet::rates(double tau, double step_start, const SourceInput& in, const double* globals, double* dglobals,
@@ -455,14 +502,16 @@ void SourceSet::rates(double tau, double step_start, const SourceInput& in, cons
 
   for (int j = 0; j < jet_count(); ++j) {
     const Internal& s = jet_int_[j];
-    if (!(tw >= s.t_on) || !(globals[jet_energy_slot(j)] > 0.0)) continue;
+    if (!(tw >= s.t_on) || !has_energy(j, globals[jet_energy_slot(j)])) continue;
     double xs[3];
     jet_position(j, tau, xs);
-    const auto p = probe(tau, xs, s.h, in, true);
+    const auto p = jet_medium(j, tau, xs, in);
     const double Z = p[0], sj = p[1], Tj = p[2];
     if (!(Tj > s.T_cut) || !(Z > 0.0)) continue;
-    // dE/dl = dE/dtau lost by the jet (times u.n of the fluid there with flow_factor)
-    const double loss = sj * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, Z, in) : 1.0);
+    // dE/dl = dE/dtau lost by the jet (times u.n of the fluid there with flow_factor), capped
+    // at what the jet has left for the step (JET EXHAUSTION)
+    const double loss = capped_loss(j, sj * s.inv_s0 * s.dEdl0 * (s.flow_factor ? flow_factor(s, Z, in) : 1.0));
+    if (in_step_ && tau == step_start) first_stage_loss_[static_cast<std::size_t>(j)] = loss;
     const double R = loss / s.slab;               // what the fluid (per unit eta in 2D) receives
     const bool fluid = s.mode == Deposition::FluidVelocity;
     const double rp[3] = {R * s.n[0], R * s.n[1], R * s.n[2]};

@@ -684,6 +684,99 @@ int main(int argc, char** argv) {
           "history: one record per jet, rate = the loss in rates()");
   }
 
+  // 14. medium_entropy (sources.hpp, MEDIUM ENTROPY): a lattice at s = 150 with s doubled within
+  //     0.5 fm of the jet (a stand-in for its own deposit). local reads the bump; undisturbed reads
+  //     the medium 2 (h_jet + h) = 1 fm ahead, outside the bump's reach (0.5 + 2h = 0.9 fm), and
+  //     deposits with the same weights at x_jet.
+  {
+    const double s = 150.0;
+    Cloud c = lattice(2, true, 0.1, 2.5, s, 0.3);
+    const double xj = -0.5, yj = 0.2;
+    for (Index a = 0; a < c.n; ++a)
+      if (std::hypot(c.pos[0][a] - xj, c.pos[1][a] - yj) < 0.5) c.s[a] = 2.0 * s;
+    double loss[2], P0[2][2];
+    std::vector<double> shape[2];
+    for (int m = 0; m < 2; ++m) {
+      JetSource j = jet_at(xj, yj, 0.0);
+      j.tau_form = 1.0;
+      j.medium = m == 0 ? MediumEntropy::Local : MediumEntropy::Undisturbed;
+      SourceSet S(SourceGeometry{2, true, {false, false, false}}, {j}, {});
+      std::vector<double> g(S.global_count());
+      S.initial_globals(g.data());
+      Rates r(c.n, S.global_count());
+      S.rates(1.0, 1.0, c.input(), g.data(), r.dg.data(), r.pP, r.pN);
+      loss[m] = -r.dg[0];
+      shape[m] = r.P[0];
+      P0[m][0] = r.sum(0);
+      P0[m][1] = r.dg[S.deposited_energy_slot()];
+    }
+    const double expect = units::gev_to_inverse_fm(30.0) * s / 200.0;
+    check(rel(loss[1], expect) < 1e-3, "undisturbed: dE/dl of the medium ahead, not of the bump at the jet",
+          rel(loss[1], expect), 1e-3);
+    check(loss[0] > 1.5 * expect, "local: dE/dl reads the bump at the jet (x " + std::to_string(loss[0] / expect) + ")");
+    double worst = 0.0;
+    for (Index a = 0; a < c.n; ++a) worst = std::max(worst, std::abs(shape[1][a] - shape[0][a] * loss[1] / loss[0]));
+    double maxP = 0.0;
+    for (double v : shape[1]) maxP = std::max(maxP, v);
+    check(maxP > 0.0 && worst <= 1e-14 * maxP, "undisturbed deposits with the weights at x_jet (those of local)",
+          worst / maxP, 1e-14);
+    check(rel(P0[1][0] * 0.1, loss[1]) < 1e-12 && rel(P0[1][1] * 0.1, loss[1]) < 1e-15,
+          "undisturbed: deposited = loss / slab");
+    check(parse_medium_entropy("undisturbed", "k") == MediumEntropy::Undisturbed &&
+              std::string(medium_entropy_name(MediumEntropy::Local)) == "local" &&
+              throws_with([] { parse_medium_entropy("ahead", "sources[2]"); },
+                          "sources[2].medium_entropy must be local or undisturbed, got 'ahead'"),
+          "medium_entropy: names and the error naming the key");
+  }
+
+  // 15. JET EXHAUSTION: a 1 GeV jet at s = s0 (30 GeV/fm: spent after 1/30 fm) and RK2 steps of
+  //     0.05 fm/c with the step bookkeeping of the simulation. Without the cap the first step
+  //     removes 1.5 GeV; with it the jet ends the step at 0 (never below), the fluid got exactly
+  //     1 GeV / slab, and the jet is inactive from the next step on. jet_step_limit(): the dt at
+  //     which the first stage's loss spends the jet.
+  {
+    Cloud c = lattice(2, true, 0.1, 2.5, 200.0, 0.3);
+    JetSource j = jet_at(-0.5, 0.0, 0.0);
+    j.slab_width = 0.1;
+    j.energy = 1.0;
+    SourceSet S(SourceGeometry{2, true, {false, false, false}}, {j}, {});
+    std::vector<double> g(S.global_count()), g1(S.global_count()), k1(S.global_count()), k2(S.global_count());
+    S.initial_globals(g.data());
+    Rates r(c.n, S.global_count());
+    const double E0 = units::gev_to_inverse_fm(1.0), full = units::gev_to_inverse_fm(30.0);
+    // first stage with a short assumed length: uncapped; the limit is E0 / loss
+    S.begin_step(g.data(), 0.01);
+    S.rates(0.6, 0.6, c.input(), g.data(), k1.data(), r.pP, r.pN);
+    check(rel(-k1[0], full) < 1e-3 && rel(S.jet_step_limit(), E0 / -k1[0]) < 1e-15,
+          "jet_step_limit = E0 / first-stage loss (uncapped when E0/dt exceeds it)", S.jet_step_limit(), E0 / -k1[0]);
+    S.end_step();
+    check(std::isinf(S.jet_step_limit()), "jet_step_limit outside a step: +inf");
+    double t = 0.6, fluid = 0.0;
+    bool never_below = true, capped = false;
+    for (int step = 0; step < 3; ++step) {
+      const double dt = 0.05;
+      S.begin_step(g.data(), dt);
+      S.rates(t, t, c.input(), g.data(), k1.data(), r.pP, r.pN);
+      capped |= step == 0 && rel(-k1[0], E0 / dt) < 1e-15;
+      const double e1 = r.sum(0);
+      S.set_step_length(dt);
+      for (std::size_t q = 0; q < g.size(); ++q) g1[q] = g[q] + dt * k1[q];
+      S.rates(t + dt, t, c.input(), g1.data(), k2.data(), r.pP, r.pN);
+      const double e2 = r.sum(0);
+      S.end_step();
+      for (std::size_t q = 0; q < g.size(); ++q) g[q] += 0.5 * dt * (k1[q] + k2[q]);
+      fluid += 0.5 * dt * (e1 + e2);
+      never_below &= g[0] >= -1e-15 * E0;  // 0 to round-off: dt (E0/dt) is E0 to one ulp
+      t += dt;
+      if (step == 1) check(k1[0] == 0.0 && k2[0] == 0.0 && e1 == 0.0, "a spent jet is inactive in the next step");
+    }
+    check(capped, "first stage capped at E0/dt");
+    check(never_below && std::abs(g[0]) < 1e-15 * E0, "capped: the jet ends at 0, never below", g[0] / E0, 1e-15);
+    check(rel(0.1 * g[S.deposited_energy_slot()], E0) < 1e-14 && rel(fluid, g[S.deposited_energy_slot()]) < 1e-12,
+          "capped: deposited = E0 / slab, the particles' dP^0 integrate to it",
+          rel(0.1 * g[S.deposited_energy_slot()], E0), 1e-14);
+  }
+
   std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "OK", failures);
   return failures;
 }

@@ -617,6 +617,12 @@ class HydroSettings:
     @charges.setter
     def charges(self, arg0: collections.abc.Sequence[str]) -> None:
         ...
+    @property
+    def navier_stokes_bound(self) -> float:
+        ...
+    @navier_stokes_bound.setter
+    def navier_stokes_bound(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class FreezeoutSettings:
     """
     Engine settings of the freezeout section.
@@ -716,7 +722,7 @@ class Simulation:
         """
     def set_sources(self, jets: list[typing.Any], deposits: list[typing.Any] = []) -> None:
         """
-        Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy [GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition jet_velocity|fluid_velocity) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.
+        Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy [GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition jet_velocity|fluid_velocity, flow_factor, medium_entropy local|undisturbed) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.
         """
     def snapshot(self) -> dict[typing.Any, typing.Any]:
         """
@@ -732,7 +738,7 @@ class Simulation:
         """
     def step_limits(self) -> dict[typing.Any, typing.Any]:
         """
-        What bounds the step now: length [fm] = min(h, tau h_eta); the fastest signal_speed [c], the shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma)) [1/fm] with the particle (input index, -1: none) of each; adaptive_dt [fm/c] and its limiter (cfl, relaxation, deformation, dt_max).
+        What bounds the step now: length [fm] = min(h, tau h_eta); the fastest signal_speed [c], the shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)) [1/fm] with the particle (input index, -1: none) of each; adaptive_dt [fm/c] and its limiter (cfl, relaxation, deformation, dt_max).
         """
     def timings(self) -> list[tuple[str, float]]:
         """

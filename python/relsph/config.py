@@ -385,7 +385,7 @@ class TimeConfig(_Section):
         0.2,
         ge=0,
         description="viscous runs, adaptive dt: no particle deforms by more than this in one step, "
-        "dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off",
+        "dt <= factor / max(|theta|, sqrt(sigma:sigma), sqrt(factor |du/dtau|/l)); 0 = off",
     )
 
 
@@ -453,6 +453,11 @@ class DijetSource(_Section):
         False,
         description="multiply dE/dl by u.n = gamma (1 - v.n_hat) of the fluid at the jet (the loss in a "
         "moving medium; fluid swept along with the jet stops absorbing)",
+    )
+    medium_entropy: Literal["local", "undisturbed"] = Field(
+        "local",
+        description="the s (and T) of dE/dl: local = at the jet, its own deposit included (the seed's model); "
+        "undisturbed = ahead of the jet by 2 (h_jet + h), where its deposit cannot be",
     )
 
 
@@ -762,6 +767,13 @@ class HydroConfig(_Section):
     shear: ShearConfig = Field(default_factory=ShearConfig)
     bulk: BulkConfig = Field(default_factory=BulkConfig)
     initial: Literal["auto", "zero", "navier_stokes", "analytic"] = "auto"
+    navier_stokes_bound: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="navier_stokes start: pi and Pi scaled down where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P "
+        "exceeds this bound; 0 = unbounded",
+    )
     regulator: RegulatorConfig = Field(default_factory=RegulatorConfig)
 
     @field_validator("charges")

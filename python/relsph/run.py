@@ -242,6 +242,7 @@ def source_terms(cfg: RunConfig, core: Any = None) -> tuple[list[dict[str, Any]]
                         "slab_width": float(src.slab_width),
                         "deposition": src.deposition,
                         "flow_factor": bool(src.flow_factor),
+                        "medium_entropy": src.medium_entropy,
                     }
                 )
         else:

@@ -30,7 +30,7 @@ struct TimeSettings {
   double dt_max = 0.1;  ///< [fm/c]
   std::string integrator = "rk2";
   double relaxation_factor = 0.5;   ///< adaptive dt <= factor min(tau_pi, tau_Pi, tau_V)
-  double deformation_factor = 0.2;  ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off
+  double deformation_factor = 0.2;  ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma), sqrt(factor |du/dtau|/l)); 0 = off
 };
 
 /// The closed-form uncharged EoS (charged families are objects passed to make_simulation).
@@ -89,6 +89,10 @@ struct HydroSettings {
   ShearSettings shear;
   BulkSettings bulk;
   RegulatorSettings regulator;
+  /// Navier-Stokes start (hydro.initial navier_stokes): pi and Pi are scaled down together
+  /// where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P exceeds this bound, i.e. where a principal pressure
+  /// would fall below (1 - bound) P; 0 = unbounded.
+  double navier_stokes_bound = 0.5;
 };
 
 struct FreezeoutSettings {

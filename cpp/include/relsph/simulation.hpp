@@ -69,7 +69,7 @@ struct FieldView {
 
 /// What bounds the time step now (SimulationBase::step_limits): over the evolved particles,
 /// the fastest signal speed [c], the shortest relaxation time (tau_pi, tau_Pi, tau_V) [fm/c] and
-/// the largest deformation rate max(|theta|, sqrt(sigma:sigma)) [1/fm], each with the particle
+/// the largest deformation rate max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)) [1/fm], each with the particle
 /// (input index; -1: none) that sets it (relaxation_time is inf in ideal runs without diffusion); the shortest kernel length min(h, tau h_eta) [fm]; the
 /// adaptive step these give [fm/c] and the limit that sets it (cfl, relaxation, deformation,
 /// dt_max).

@@ -85,9 +85,26 @@
 /// tau > step_start and at tau otherwise, i.e. inside the step, so that an RK stage evaluated
 /// at the end of a step that lands on tau_form does not see the jet yet. Then the time switches
 /// are constant over every step and file deposits integrate exactly (their total rate does not
-/// depend on the state). The state switches (E > 0, T > T_cut) are evaluated on the stage
-/// state; a jet's energy may end up to one step's loss below zero (total conservation is exact
-/// anyway: the same rate goes into the jet and the fluid).
+/// depend on the state). The temperature switch T > T_cut is evaluated on the stage state.
+///
+/// JET EXHAUSTION. Inside a step (begin_step .. end_step) a jet is active iff its energy E0 at
+/// the step's start is > 0, and every stage's loss is capped at E0/dt, dt the step's length
+/// (the first stage, evaluated before dt is chosen, assumes the length begin_step was given,
+/// the previous step's; jet_step_limit() then bounds the step so that the first stage's loss
+/// times dt does not exceed E0). The methods' weights b_i are >= 0 and sum to 1, so the jet ends
+/// the step with E0 - dt sum b_i loss_i >= 0, and at exactly 0 (to round-off) once every stage
+/// is capped: a jet is spent within one step and never ends below zero. The fluid receives the
+/// capped rate, so jet + fluid stays exact. Outside a step (snapshot refreshes) the stage energy
+/// E > 0 decides, uncapped.
+///
+/// MEDIUM ENTROPY (JetSource::medium). local (the seed's model, docs/physics.md §8.2): s and T are
+/// interpolated at x_jet, which includes what the jet itself has deposited there; a jet heating
+/// its own path raises its own loss. undisturbed: s and T are interpolated at the point
+/// x_jet + d n_hat ahead of the jet, d = 2 (h_jet + h): the interpolation kernel there (support
+/// 2h) does not overlap the deposition kernel (support 2 h_jet), and no deposit can be ahead of a
+/// jet moving at the speed of light, so this is the medium the jet has not yet touched (in a
+/// uniform medium exactly the unperturbed one; with gradients it is the medium d ahead). The
+/// deposition weights stay those at x_jet.
 ///
 /// Cost: per active source and evaluation, two plain O(N) passes (fused distance/kernel/
 /// interpolation pass, then the deposit), OpenMP-parallel above kParallelMin particles; sums by
@@ -105,10 +122,15 @@
 namespace relsph {
 
 enum class Deposition { JetVelocity, FluidVelocity };
+/// The entropy density (and temperature) a jet's loss reads: see MEDIUM ENTROPY.
+enum class MediumEntropy { Local, Undisturbed };
 
 /// "jet_velocity" | "fluid_velocity"; key names the config key in the error.
 Deposition parse_deposition(const std::string& name, const std::string& key);
 const char* deposition_name(Deposition d);
+/// "local" | "undisturbed"; key names the config key in the error.
+MediumEntropy parse_medium_entropy(const std::string& name, const std::string& key);
+const char* medium_entropy_name(MediumEntropy m);
 
 /// One jet, in config units (GeV, GeV/fm, fm, fm^-3). key: the config entry, e.g. "sources[1]".
 struct JetSource {
@@ -127,6 +149,7 @@ struct JetSource {
   /// over the deposition kernel): the loss of a jet crossing a moving medium, 1 at rest; a fluid
   /// swept along with the jet at v -> 1 then stops absorbing. Off by default (docs/physics.md §8.2).
   bool flow_factor = false;
+  MediumEntropy medium = MediumEntropy::Local;  ///< medium_entropy: local | undisturbed
 };
 
 /// One file deposit, in config units. dp: tetrad components along (x, y, eta|z), the eta one
@@ -241,6 +264,15 @@ class SourceSet {
   void rates(double tau, double step_start, const SourceInput& in, const double* globals, double* dglobals,
              double* const* dP, double* const* dN);
 
+  /// The step bookkeeping of JET EXHAUSTION: begin_step with the source globals at the step's
+  /// start and the length its first stage assumes (<= 0: none, uncapped); set_step_length once
+  /// the step's dt is known; end_step after it. jet_step_limit(): after the first stage, the
+  /// longest dt for which no active jet's first-stage loss exceeds its energy (+inf if none).
+  void begin_step(const double* globals, double first_stage_length);
+  void set_step_length(double dt) { step_length_ = dt; }
+  void end_step() { in_step_ = false; }
+  double jet_step_limit() const;
+
   /// The smallest tau_form, window start or window end strictly after tau; +inf if none.
   double next_event_time(double tau) const;
 
@@ -279,6 +311,7 @@ class SourceSet {
     // jets
     double E0 = 0.0, dEdl0 = 0.0, inv_s0 = 0.0, T_cut = 0.0;
     Deposition mode = Deposition::JetVelocity;
+    MediumEntropy medium = MediumEntropy::Local;
     bool flow_factor = false;
     // deposits: rates lost by the source (per unit time)
     double rE = 0.0, rp[3] = {0, 0, 0}, rn[3] = {0, 0, 0};
@@ -295,6 +328,12 @@ class SourceSet {
   std::array<double, 3> deposit(const SourceInput& in, double Z, double R, const double* rate_p, bool fluid,
                                 const double* rate_n, double* const* dP, double* const* dN);
   void ensure_scratch(Index n);
+  // The medium's {s, T} for jet j at x_jet (MEDIUM ENTROPY); leaves kernel_ holding the
+  // deposition weights at x_jet; returns {Z, s, T}.
+  std::array<double, 3> jet_medium(int j, double tau, const double* x_jet, const SourceInput& in);
+  // Whether jet j with stage energy E is active by energy, and its loss capped (JET EXHAUSTION).
+  bool has_energy(int j, double E) const;
+  double capped_loss(int j, double loss) const;
   double flow_factor(const Internal& s, double Z, const SourceInput& in) const;
 
   SourceGeometry geometry_;
@@ -304,6 +343,10 @@ class SourceSet {
   std::vector<JetRecord> history_;
   std::vector<double> kernel_;    // n
   std::vector<double> partial_;   // per-block partial sums
+  bool in_step_ = false;
+  double step_length_ = 0.0;              // the cap's dt (<= 0: no cap)
+  std::vector<double> step_energy_;       // E0 of each jet at the step's start
+  std::vector<double> first_stage_loss_;  // the first stage's (capped) loss of each jet, 0 if inactive
 };
 
 }  // namespace relsph

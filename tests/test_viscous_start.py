@@ -1,0 +1,159 @@
+"""The default viscous start on lumpy states: the Navier-Stokes start bounded where the gradients are
+not resolved (hydro.navier_stokes_bound, docs/physics.md §4.6), and the deformation limit that sees
+the acceleration of a fluid starting at rest. Each state is run from the default start
+(hydro.initial auto -> navier_stokes, bound 0.5) with conservation checked, and from the unbounded
+start (bound 0), which fails. Measured on one thread."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from hydro_run import run_config
+from relsph.run import RunError
+from test_stress import grid_run, trento_event, trento_run, white_noise
+
+V = {"shear": {"model": "constant", "eta_over_s": 0.2}}  # hydro.initial: auto -> navier_stokes
+
+
+def principal_deficit(snap: dict[str, np.ndarray]) -> np.ndarray:
+    """(|Pi| + sqrt(2/3) sqrt(pi:pi))/P of a snapshot (shear only here: Pi = 0)."""
+    return np.sqrt(2.0 / 3.0) * snap["inverse_reynolds_shear"]
+
+
+def start_of(cfg: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The initial snapshot of the engine for cfg (no step taken)."""
+    from relsph.config import config_from_dict
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+
+    c = config_from_dict(cfg)
+    state = build_initial_conditions(c)
+    sim = make_engine(c)
+    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
+    return sim.snapshot()
+
+
+def test_bounded_start_is_the_first_order_one_scaled_down(tmp_path: Path) -> None:
+    """TRENTo-like event (b = 10 fm, 521 particles): the bounded start is the first-order one times
+    f = min(1, 0.5 / r), r = (|Pi| + sqrt(2/3) sqrt(pi:pi))/P of the first-order values, particle by
+    particle, the direction of pi unchanged. At tau0 = 0.6 fm/c and eta/s = 0.2 even the core
+    (T = 0.31 GeV) has r = 1.11 (Bjorken alone: pi^etaeta/P = (16/3) (eta/s)/(T tau0) = 1.07/(T tau0)):
+    every particle is at the bound here, measured r = 1.11 ... 20.9 (median 2.5)."""
+    event = trento_event(tmp_path)
+    free = start_of(trento_run(event, 1.0, {**V, "navier_stokes_bound": 0.0}))
+    bounded = start_of(trento_run(event, 1.0, dict(V)))
+    r = principal_deficit(free)
+    assert np.min(r) == pytest.approx(1.11, abs=0.01) and np.max(r) == pytest.approx(20.9, rel=0.01)
+    f = np.minimum(1.0, 0.5 / r)
+    np.testing.assert_allclose(bounded["shear_stress"], free["shear_stress"] * f[:, None], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(principal_deficit(bounded), 0.5, rtol=1e-9)
+    # a bound of 1 leaves r <= 1 alone and halves nothing else
+    loose = start_of(trento_run(event, 1.0, {**V, "navier_stokes_bound": 1.0}))
+    np.testing.assert_allclose(principal_deficit(loose), np.minimum(r, 1.0), rtol=1e-9)
+
+
+def test_trento_lumpy_events_run_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
+    """TRENTo-model Pb+Pb events of the built-in generator (relsph.ic.glauber), tau 0.6 -> 1 fm/c.
+    b = 10 fm (521 particles): measured 178 steps, energy 6.4e-5, momentum 1.4e-6, entropy +7.1 %;
+    unbounded (navier_stokes_bound 0): "non-positive entropy of particle 5 after step 1". b = 0 on
+    |x|, |y| < 8 fm: 216 steps, energy 3.9e-5, entropy +7.3 %."""
+    event = trento_event(tmp_path)
+    run = run_hydro(trento_run(event, 1.0, dict(V)), "trento")
+    assert run.result.status == "ok" and run.result.viscous_initialisation == "navier_stokes"
+    assert run.result.steps == pytest.approx(178, abs=10)
+    assert run.energy_drift() < 2e-4 and run.momentum_drift() < 1e-5
+    s = run.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx(0.071, abs=0.01)
+    with pytest.raises(RunError, match=r"non-positive entropy of particle 5 at tau = [0-9.]+ fm/c after step 1 "):
+        run_config(trento_run(event, 1.0, {**V, "navier_stokes_bound": 0.0}), tmp_path / "unbounded.h5")
+
+    from relsph.ic.glauber import GlauberParameters, event_seed, generate_event, write_events
+
+    params = GlauberParameters(grid_max=8.0, grid_step=0.4, normalisation=20.0)
+    path = write_events(tmp_path / "event_b0.h5", [generate_event(params, event_seed(2, 0), b=0.0)], params, {})
+    cfg = trento_run(path, 1.0, dict(V))
+    cfg["initial_conditions"]["grid_max"] = 8.0
+    central = run_hydro(cfg, "central")
+    assert central.result.status == "ok"
+    assert central.energy_drift() < 2e-4 and central.momentum_drift() < 1e-5
+    s = central.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx(0.073, abs=0.01)
+
+
+def test_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
+    """(2+1)D Milne white noise (e = 5 U GeV/fm^3, 441 particles), tau 1 -> 1.5 fm/c. Measured: 424
+    steps, energy 2.8e-5, momentum 6.5e-6, entropy +5.2 % (to tau = 3: 8790 steps, energy 1.9e-5,
+    entropy +15 %). Unbounded: "non-positive entropy of particle 61 at tau = 1.238 fm/c after step
+    138" (before the bound and the acceleration term: the step collapsed at tau = 1.15)."""
+    noise = white_noise(tmp_path, 1, 1.0)
+    run = run_hydro(grid_run(noise, 1.5, dict(V)), "noise")
+    assert run.result.status == "ok"
+    assert run.energy_drift() < 1e-4 and run.momentum_drift() < 2e-5
+    s = run.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx(0.052, abs=0.01)
+    with pytest.raises(RunError, match=r"non-positive entropy of particle 61 at tau = 1\.238\d* fm/c after step 138 "):
+        run_config(grid_run(noise, 1.5, {**V, "navier_stokes_bound": 0.0}), tmp_path / "unbounded.h5")
+
+
+def test_milne_3d_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
+    """(3+1)D Milne white noise (e = 5 U, 11^3 = 1331 particles, 0.4 fm and 0.2 in eta), tau 1 -> 1.1.
+    Measured: 105 steps, energy 7.5e-6, momentum 3.7e-7, entropy +1.25 % (to 1.3: 2322 steps,
+    +3.6 %). Unbounded: "non-positive entropy of particle 1304 at tau = 1.025 fm/c after step 1"."""
+    noise = white_noise(tmp_path, 3, 1.0, dimension=3, n=11)
+    run = run_hydro(grid_run(noise, 1.1, dict(V), dimension=3), "m3")
+    assert run.result.status == "ok" and run.result.particles == 1331
+    assert run.energy_drift() < 5e-5 and run.momentum_drift() < 5e-6
+    s = run.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx(0.0125, abs=0.003)
+    with pytest.raises(RunError, match=r"non-positive entropy of particle 1304 at tau = 1\.025\d* fm/c after step 1 "):
+        run_config(grid_run(noise, 1.1, {**V, "navier_stokes_bound": 0.0}, dimension=3), tmp_path / "unbounded.h5")
+
+
+@pytest.mark.parametrize(
+    "dimension, power, message",
+    [
+        (2, 4.0, r"adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00001 fm/c, set by the deformation limit"),
+        (3, 2.0, r"non-positive entropy of particle 838 at tau = 1\.00106 fm/c after step 1 "),
+    ],
+)
+def test_near_vacuum_noise_does_not_run_viscous_today(tmp_path: Path, dimension: int, power: float, message: str) -> None:
+    """Noise with near-vacuum cells (e = 5 U^4 in (2+1)D: a quarter below 5e-3 of the peak; 5 U^2 in
+    (3+1)D) does not run viscous from any start today, the bounded one included (nor from pi = 0:
+    the step collapses too): a light particle between heavy ones is accelerated by their pressure
+    at ~1e8/fm (deformation rates 2e8 - 4e9 1/fm), where the Knudsen numbers are ~1e7. The ideal
+    runs go through (tests/test_stress.py). What it would take: the viscous stresses of such
+    particles switched off (Knudsen far beyond the gradient expansion) and the particles left out
+    of the deformation limit. One line names the particle and time."""
+    n = 21 if dimension == 2 else 11
+    noise = white_noise(tmp_path, 1 if dimension == 2 else 3, power, dimension=dimension, n=n)
+    with pytest.raises(RunError) as err:
+        run_config(grid_run(noise, 1.3, dict(V), dimension=dimension), tmp_path / "noise.h5")
+    assert re.search(message, str(err.value)), str(err.value)
+
+
+@pytest.mark.parametrize("eta_over_s", [1.0, 5.0])
+def test_bjorken_at_large_eta_over_s(tmp_path: Path, run_hydro: Any, eta_over_s: float) -> None:
+    """(1+1)D Bjorken flow (T0 = 0.5 GeV, tau0 = 0.6 fm/c) at eta/s = 1 and 5 from the default
+    start, to tau = 3: first-order pi^etaeta/P would be 3.5 and 17.5 (a negative longitudinal
+    pressure); bounded to 0.5. Unbounded: non-positive entropy after 13 and 32 steps. Measured:
+    energy + work 1.1e-4, entropy +36 % / +42 %."""
+    cfg = {
+        "dimension": 1, "coordinates": "milne", "threads": 1,
+        "initial_conditions": {"type": "bjorken", "tau0": 0.6, "T0": 0.5, "eta_max": 4.0, "spacing_eta": 0.05},
+        "time": {"tau_end": 3.0}, "output": {"times": [3.0], "progress": "off"},
+        "hydro": {"shear": {"model": "constant", "eta_over_s": eta_over_s}},
+    }  # fmt: skip
+    run = run_hydro(cfg, f"bjorken_{eta_over_s:g}")
+    assert run.result.status == "ok"
+    assert run.energy_drift() < 1e-3
+    centre = np.abs(run.snapshots[0][1]["position"][:, 0]) < 1.0
+    np.testing.assert_allclose(principal_deficit(run.snapshots[0][1])[centre], 0.5, rtol=1e-6)
+    s = run.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx({1.0: 0.361, 5.0: 0.425}[eta_over_s], abs=0.02)
+    with pytest.raises(RunError, match=r"non-positive entropy"):
+        run_config({**cfg, "hydro": {**cfg["hydro"], "navier_stokes_bound": 0.0}}, tmp_path / "unbounded.h5")
