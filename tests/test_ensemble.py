@@ -38,7 +38,9 @@ PARAMS = GlauberParameters(grid_max=5.0, grid_step=0.5, b_max=5.0)
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Any]:
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    # the scheduler's HTTP server on a free port (relsph.ensemble does the same): 8787 may be taken
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       scheduler_kwargs={"dashboard_address": ":0"})
     with distributed.Client(cluster) as c:
         yield c
     cluster.close()

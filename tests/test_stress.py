@@ -296,8 +296,10 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     - pi from Navier-Stokes: "non-positive entropy of particle 5 at tau = 0.7 fm/c after step 1"
       (the edge particle's gradients are those of the cutoff; the message blames viscous stresses
       and suggests the regulator, not the actual cause);
-    - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-14 fm/c at
-      tau = 0.7); the message names the limit and the particle that sets it.
+    - a 2-layer buffer at the cutoff density: near tau = 0.7 the adaptive step collapses (1e-14
+      fm/c; the message names the limit and the particle that sets it) or, whichever round-off in
+      libm makes come first, a particle's entropy turns non-positive (a Xeon: the collapse after
+      2 steps; an AMD EPYC: the entropy after 3130 steps; as tests/test_failure_report.py).
     A fixed engine ends both with a result (conservation checked) or names particle and cause."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:
@@ -310,6 +312,9 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
     assert re.match(
         r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.7 fm/c, set by the "
         r"(CFL|relaxation|deformation) limit \(.* of particle \d+", one_line(err.value)
+    ) or re.match(
+        r"relsph: engine: non-positive entropy of particle \d+ at tau = 0\.70\d* fm/c after step \d+ ",
+        one_line(err.value),
     ), str(err.value)
 
 

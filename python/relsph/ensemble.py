@@ -364,7 +364,10 @@ def _connect(client: Any, scheduler: Optional[str], workers: int) -> tuple[Any, 
             raise EnsembleError(f"--scheduler {scheduler}: no scheduler answers ({reason}); nothing started") from None
     if workers < 1:
         raise EnsembleError(f"--workers must be >= 1, got {workers}")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    # No dashboard; the scheduler's own HTTP server (metrics) on a free port, not 8787: a second
+    # cluster on the machine would otherwise warn that the port is taken.
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           scheduler_kwargs={"dashboard_address": ":0"})
     return Client(cluster), cluster
 
 

@@ -182,10 +182,12 @@ def flow_coefficients(dN: np.ndarray, n_max: int = 4) -> tuple[np.ndarray, np.nd
 
 
 def dN_dy(surface: Surface, species: Hadron | int | str, y: float = 0.0, *,
-          shear: bool = False, pT_max: float = 4.0, pT_points: int = 48, phi_points: int = 16,
+          shear: bool = False, pT_max: float = 10.0, pT_points: int = 64, phi_points: int = 16,
           **kwargs) -> float:
     """dN/dy at rapidity ``y``: the spectrum integrated over p_T dp_T dphi (Gauss-Legendre in
-    p_T on [0, pT_max] GeV, uniform in phi)."""
+    p_T on [0, pT_max] GeV, uniform in phi). pT_max = 10 GeV: strongly flowing protons at
+    T = 0.15 GeV lose 1.4 % of their yield below 4 GeV, 7e-6 below 8 GeV (docs/freezeout.md,
+    the comparison with frzout)."""
     x, w = np.polynomial.legendre.leggauss(pT_points)
     pT = 0.5 * pT_max * (x + 1.0)
     phi = 2.0 * math.pi * np.arange(phi_points) / phi_points
