@@ -14,10 +14,11 @@ initial_conditions:
   type: trento
   grid_spacing: 0.4      # fm (coarse: ~1500 particles per 0-5 % event; 0.2 for production)
   grid_max: 9.0          # fm
-  # s(tau0) = normalisation * T_R [1/fm^3]: T_R integrates to ~180 fm^-2 per 0-5 % event, and
-  # dS/deta ~ 7.5 dN_ch/deta = 7.5 * 1943 (ALICE, PRL 116 (2016) 222302; S/N_ch ~ 7.5 an
-  # estimate) = tau0 * normalisation * 180  ->  normalisation ~ 135 (not a fit)
-  normalisation: 135.0
+  # s(tau0) = normalisation * T_R [1/fm^3], calibrated (docs/initial_conditions.md, "Calibration")
+  # on the 20 events of docs/gallery.md: at 135 the source-off runs gave dS/deta 13409 at tau0 and
+  # +19.8 % by tau = 3 fm/c, i.e. dN_ch/deta = 16060/7.83 = 2051; 135 * 1943/2051 = 128 gives the
+  # ALICE 0-5 % value 1943 (PRL 116 (2016) 222302), +-11 % from S/N_ch
+  normalisation: 128.0
   interpretation: entropy_density
   tau0: 0.6              # fm/c
   energy_cutoff: 0.01    # 1/fm^3
