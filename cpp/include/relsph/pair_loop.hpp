@@ -107,15 +107,19 @@ class PairLoop {
       // (implicit barrier: every chunk is summed)
 #pragma omp for schedule(static)
       for (int r = 0; r < chunks_; ++r)
-        for (int f = 0; f < fields; ++f)
-          for (Index i = lo_[r]; i < lo_[r + 1]; ++i) {
-            double sum = 0.0;
-            for (int s = sources_[r]; s < sources_[r + 1]; ++s) {
-              const int c = source_list_[s];
-              if (reach_[c] >= i) sum += chunk_values(buffer, fields, c, f)[i - lo_[c]];
-            }
-            out[f][i] = sum;
+        for (int f = 0; f < fields; ++f) {
+          // out = ((0 + chunk c1) + chunk c2) + ... in chunk order, one vectorised sweep per
+          // contributing chunk over the rows it reaches (0 + x = x: a row no chunk before r
+          // reaches gets its own chunk's value).
+          double* o = out[f];
+          std::fill(o + lo_[r], o + lo_[r + 1], 0.0);
+          for (int s = sources_[r]; s < sources_[r + 1]; ++s) {
+            const int c = source_list_[s];
+            const double* values = chunk_values(buffer, fields, c, f) - lo_[c];
+            const Index end = std::min<Index>(lo_[r + 1], reach_[c] + 1);
+            for (Index i = lo_[r]; i < end; ++i) o[i] += values[i];
           }
+        }
     }
   }
 
