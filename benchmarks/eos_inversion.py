@@ -46,6 +46,16 @@ def _cpu_model() -> str:
     return platform.processor()
 
 
+def _write(args: argparse.Namespace, record: dict) -> int:
+    """The result file: the record plus the machine, Python and date."""
+    record = {**record, "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
+              "python": sys.version.split()[0], "date": time.strftime("%Y-%m-%d")}
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps(record, indent=2) + "\n")
+    print(f"wrote {args.output}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=20000)
@@ -139,15 +149,9 @@ def main(argv=None) -> int:
         "benchmark": "eos_inversion",
         "threads": args.threads,
         "points_requested": n,
-        "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
-        "python": sys.version.split()[0],
-        "date": time.strftime("%Y-%m-%d"),
         "results": results,
     }
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(json.dumps(record, indent=2) + "\n")
-    print(f"wrote {args.output}")
-    return 0
+    return _write(args, record)
 
 
 def solvers(args) -> int:
@@ -206,15 +210,9 @@ def solvers(args) -> int:
         "threads": args.threads,
         "points_per_mu_over_T": args.points,
         "repeat": args.repeat,
-        "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
-        "python": sys.version.split()[0],
-        "date": time.strftime("%Y-%m-%d"),
         "results": results,
     }
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(json.dumps(record, indent=2) + "\n")
-    print(f"wrote {args.output}")
-    return 0
+    return _write(args, record)
 
 
 def fwd_rungs(ladder, T, mu):

@@ -268,10 +268,7 @@ def _thread_count(cfg: RunConfig) -> int:
     env = os.environ.get("OMP_NUM_THREADS", "").split(",")[0].strip()
     if env.isdigit() and int(env) > 0:
         return int(env)
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+    return _cores() or 1
 
 
 def _version(core: Any) -> str:

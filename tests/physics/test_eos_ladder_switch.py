@@ -9,27 +9,13 @@ import pytest
 
 from relsph import _core
 from relsph.eos import load_table, make_eos
+from test_stress import energy_change, lattice_bjorken
 
 
 def bjorken(eos: Any, T0: float, mu_over_T: float, dt: float = 0.0, tau_end: float = 1.6,
             integrator: str = "rk2") -> tuple[Any, dict, dict]:
     """The (1+1)D Milne flow of tests/physics/test_stress.py::lattice_bjorken, optionally at a fixed step."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
-    s.time.dt, s.time.integrator = dt, integrator
-    sim = _core.Simulation(s, eos)
-    eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
-    n = eta.size
-    T = T0 * (1.0 + 0.3 * np.cos(np.pi * eta))
-    sim.initialise(eta[:, None], np.zeros((n, 1)), np.full(n, 0.05), "temperature", T,
-                   charge_field="chemical_potential", charges=np.column_stack([mu_over_T * T, np.zeros(n), np.zeros(n)]))  # fmt: skip
-    first = sim.conservation()
-    sim.advance(tau_end)
-    return sim, first, sim.conservation()
-
-
-def energy_change(first: dict, last: dict) -> float:
-    return float((last["energy"] + last["longitudinal_work"]) / (first["energy"] + first["longitudinal_work"]) - 1)
+    return lattice_bjorken(eos, T0, mu_over_T, tau_end=tau_end, dt=dt, integrator=integrator)
 
 
 @pytest.fixture(scope="module")

@@ -48,17 +48,23 @@ def test_expanding_viscous_blob_conserves_energy_with_skip_dead(run_hydro: Any) 
     assert runs[True].conservation["revival_energy"][-1] == 0.0
 
 
+def viscous_cartesian(dt: float, skip_dead: bool) -> Any:
+    """Settings of the square tests: (2+1)D Cartesian, h = 0.2 fm, eta/s = 0.2, fixed dt [fm/c],
+    freeze-out at T = 0.15 GeV."""
+    s = _core.Settings()
+    s.dimension, s.coordinates, s.tau0, s.threads = 2, "cartesian", 0.0, 1
+    s.sph.h = 0.2
+    s.time.dt = dt
+    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
+    s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, skip_dead
+    return s
+
+
 def cluster_simulation(skip_dead: bool, u_cold: float = 0.3) -> Any:
     """(2+1)D Cartesian, h = 0.2 fm: a hot square (T = 0.3 GeV, |x|, |y| <= 1 fm) and, 2 fm away,
     a cold one (T = 0.1 GeV, below T_fo = 0.15 GeV; x in [3, 4] fm) moving away at u^x = u_cold;
     eta/s = 0.2 from pi = 0, fixed dt = 0.02 fm/c."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "cartesian", 0.0, 1
-    s.sph.h = 0.2
-    s.time.dt = 0.02
-    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, skip_dead
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(viscous_cartesian(0.02, skip_dead))
     hot = np.arange(-1.0, 1.0 + 1e-9, 0.1)
     cold = np.arange(3.0, 4.0 + 1e-9, 0.1)
     parts = [np.column_stack([a.ravel(), b.ravel()]) for a, b in
@@ -113,13 +119,7 @@ def test_a_frozen_cluster_joined_to_live_fluid_is_evolved() -> None:
     frozen but joined to live fluid, so it is evolved, not dead -- even its far side, which no
     unfrozen particle reaches (the old rule killed those). dt = 0.005 fm/c: the hot/cold interface
     deforms at 148/fm (the fixed step's stability bound is 0.0068 fm/c)."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "cartesian", 0.0, 1
-    s.sph.h = 0.2
-    s.time.dt = 0.005
-    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, True
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(viscous_cartesian(0.005, True))
     x = np.arange(-1.0, 2.1 + 1e-9, 0.1)
     y = np.arange(-1.0, 1.0 + 1e-9, 0.1)
     X, Y = np.meshgrid(x, y, indexing="ij")

@@ -485,14 +485,20 @@ def test_spent_jet_ends_at_zero(run_hydro: Any) -> None:
 # ------------------------------------------------------------------------------ lattice EoS
 
 
-def lattice_bjorken(eos: Any, T0: float, mu_over_T: float, tau_end: float = 1.6) -> tuple[Any, dict, dict]:
+def lattice_bjorken(eos: Any, T0: float, mu_over_T: float, tau_end: float = 1.6, dt: float | None = None,
+                    integrator: str | None = None) -> tuple[Any, dict, dict]:
     """(1+1)D Milne with baryon charge on the given EoS: 41 particles of 0.05 in |eta| <= 1,
     T = T0 (1 + 0.3 cos(pi eta)) (so there is longitudinal flow), mu_B = mu_over_T T, from
-    tau = 0.6 fm/c, adaptive step. Returns (sim, conservation at the start, at the end)."""
+    tau = 0.6 fm/c, adaptive step unless ``dt`` is given (``integrator``: the engine's default
+    unless given). Returns (sim, conservation at the start, at the end)."""
     from relsph import _core
 
     s = _core.Settings()
     s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
+    if dt is not None:
+        s.time.dt = dt
+    if integrator is not None:
+        s.time.integrator = integrator
     sim = _core.Simulation(s, eos)
     eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
     n = eta.size
