@@ -9,6 +9,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # Release: -O3, never -ffast-math (NaN checks and IEEE round-off matter for the tests).
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# No fused multiply-add contraction: GCC contracts a*b+c by default where the target has FMA
+# (aarch64, or -march with FMA), which changes round-off from one machine to the next; without it
+# every IEEE machine evaluates the same expressions to the same bits (libm aside).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GSL REQUIRED)

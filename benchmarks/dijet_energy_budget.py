@@ -5,17 +5,17 @@ Runs the test's configuration with one change at a time and prints the per-step 
 (relsph.run.step_energy_balance) at a few times, its largest jumps, and, where the engine reports
 them, the budget terms of conservation/steps. A diagnostic, not a test:
 
-    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/dijet_energy_budget.py [variant ...]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/dijet_energy_budget.py [--out DIR] [variant ...]
 
 variants: base, no_skip_dead, no_regulator, regulator2 (max_inverse_reynolds 2), half_dt
-(cfl, relaxation and deformation factors halved), tenth_dt. Results go to
-/tmp/dijet_budget_<variant>.npz (the per-step table).
+(cfl, relaxation and deformation factors halved), tenth_dt. The per-step tables go to
+DIR/dijet_budget_<variant>.npz (DIR: the current folder unless --out is given).
 """
 
 from __future__ import annotations
 
+import argparse
 import copy
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -68,7 +68,7 @@ def variant(name: str) -> dict[str, Any]:
     return cfg
 
 
-def report(name: str) -> None:
+def report(out: Path, name: str) -> None:
     cfg = variant(name)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -84,7 +84,7 @@ def report(name: str) -> None:
     st = r.conservation_steps
     tau = st["tau"]
     bal = step_energy_balance(st)
-    np.savez(f"/tmp/dijet_budget_{name.replace('@', '_')}.npz", **st)
+    np.savez(out / f"dijet_budget_{name.replace('@', '_')}.npz", **st)
     print(f"== {name}: status {r.status}, tau {r.tau:.3f}, steps {r.steps}, wall {wall:.0f} s, "
           f"regulated {r.regulated}, frozen {r.frozen}, isolated {r.isolated}, revivals {revivals}")
     early = tau <= 2.5
@@ -109,5 +109,10 @@ def report(name: str) -> None:
 
 
 if __name__ == "__main__":
-    for name in sys.argv[1:] or ["base"]:
-        report(name)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path.cwd(), help="folder for the per-step tables")
+    parser.add_argument("variants", nargs="*", default=["base"])
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in args.variants:
+        report(args.out, name)

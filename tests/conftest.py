@@ -12,8 +12,9 @@ import pytest
 # The layers: unit (seconds, no evolution beyond a few steps), physics (runs against analytic
 # solutions and stress states), io (files, CLI, exports, ensembles), examples (the shipped
 # inputs), cpp (the C++ unit tests through CMake/CTest). `make check` runs unit and io without
-# the slow marks; `make test` runs everything. Test modules of one layer import scenes from
-# another's (e.g. physics/test_stress.trento_event), so every layer is on the import path.
+# the slow marks; `make test` runs everything. Scenes that several layers use live in
+# tests/scenes.py and tests/hydro_run.py (this folder); a test module imports helpers only from
+# modules of its own layer (tests/unit/test_repository_paths.py), whose folder is on the path.
 LAYERS = ("unit", "physics", "io", "examples", "cpp")
 for _layer in LAYERS:
     sys.path.insert(0, str(Path(__file__).resolve().parent / _layer))

@@ -846,9 +846,9 @@ class Simulation final : public SimulationBase {
     }
     const int fields = base_fields + (live ? 1 : 0);
     const int lf = base_fields;
-    symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
-      double* as = acc[0];
-      double* ads = acc[1];
+    symmetric_pass(fields, out, [&](Index lo, Index hi, const PairSums* acc) {
+      const PairSums& as = acc[0];
+      const PairSums& ads = acc[1];
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) {
           as[a] += nu[a] * w0;  // a dead particle's sums are not read; this keeps sigma* > 0
@@ -993,7 +993,7 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int m = 0; m < fields; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
     const std::uint8_t* usable = correction_usable_.data();
-    symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(fields, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;  // a dead row: its pairs feed dead particles only
         double xa[D], Ga[F], row[F] = {}, unusable = 0.0, m1[D] = {};
@@ -1559,7 +1559,7 @@ class Simulation final : public SimulationBase {
     {
       double* out[kMaxPairFields];
       for (int m = 0; m < 3 * D; ++m) out[m] = P.alpha_gradient.data() + static_cast<std::size_t>(m) * n;
-      symmetric_pass(3 * D, out, [&](Index lo, Index hi, double* const* acc) {
+      symmetric_pass(3 * D, out, [&](Index lo, Index hi, const PairSums* acc) {
         for (Index a = lo; a < hi; ++a) {
           double xa[D], sum[3][D] = {}, alpha_a[3];
           for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
@@ -1599,7 +1599,7 @@ class Simulation final : public SimulationBase {
     {
       double* out[kMaxPairFields];
       for (int X = 0; X < 3; ++X) out[X] = P.current_divergence.data() + static_cast<std::size_t>(X) * n;
-      symmetric_pass(3, out, [&](Index lo, Index hi, double* const* acc) {
+      symmetric_pass(3, out, [&](Index lo, Index hi, const PairSums* acc) {
         for (Index a = lo; a < hi; ++a) {
           double xa[D], sum[3] = {0, 0, 0}, qa[3][D];
           for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
@@ -1806,7 +1806,7 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
     const std::uint8_t* skip = rows_to_skip();
-    symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
         double xa[D], sum[D];
@@ -1849,7 +1849,7 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // acc_a^i += nu_b (Z_a + Z_b)^{ji} grad_j, acc_b^i -= nu_a (Z_a + Z_b)^{ji} grad_j
     const std::uint8_t* skip = rows_to_skip();
-    symmetric_pass(D, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
         double xa[D], sum[D], Za[D * D];

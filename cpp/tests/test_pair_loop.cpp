@@ -63,7 +63,7 @@ std::vector<double> run_pass(PairLoop& loop, const HalfList& h, int threads) {
   std::vector<double> out(2 * n, -1.0);
   double* fields[2] = {out.data(), out.data() + n};
   loop.plan(n, h.offsets, h.indices, 1);
-  loop.run(n, 2, fields, [&](Index lo, Index hi, double* const* acc) {
+  loop.run(n, 2, fields, [&](Index lo, Index hi, const relsph::PairSums* acc) {
     for (Index a = lo; a < hi; ++a)
       for (Index p = h.offsets[a]; p < h.offsets[a + 1]; ++p) {
         const Index b = h.indices[p];

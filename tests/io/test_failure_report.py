@@ -21,7 +21,7 @@ from relsph.failure import LastGood, classify, kernel_neighbours
 from relsph.output import read_output
 from hydro_run import cli_env
 from test_reliability import one_line_error, tiny
-from test_stress import VISCOUS, trento_event, trento_run
+from scenes import VISCOUS, trento_event, trento_run
 
 
 def run_cli(cfg: dict[str, Any], tmp_path: Path, name: str) -> tuple[str, dict[str, Any]]:

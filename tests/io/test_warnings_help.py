@@ -17,7 +17,7 @@ from relsph.output import read_output
 from relsph.run import _cores, format_summary, run_simulation
 from hydro_run import cli_env
 from test_reliability import tiny
-from test_stress import VISCOUS, trento_event, trento_run
+from scenes import VISCOUS, trento_event, trento_run
 
 
 def test_viscous_summary_says_what_the_counts_mean_and_where(tmp_path: Path) -> None:

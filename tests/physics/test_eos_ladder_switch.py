@@ -9,12 +9,12 @@ import pytest
 
 from relsph import _core
 from relsph.eos import load_table, make_eos
-from test_stress import energy_change, lattice_bjorken
+from scenes import energy_change, lattice_bjorken
 
 
 def bjorken(eos: Any, T0: float, mu_over_T: float, dt: float = 0.0, tau_end: float = 1.6,
             integrator: str = "rk2") -> tuple[Any, dict, dict]:
-    """The (1+1)D Milne flow of tests/physics/test_stress.py::lattice_bjorken, optionally at a fixed step."""
+    """The (1+1)D Milne flow of tests/scenes.py::lattice_bjorken, optionally at a fixed step."""
     return lattice_bjorken(eos, T0, mu_over_T, tau_end=tau_end, dt=dt, integrator=integrator)
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from hydro_run import run_config
 from relsph.run import RunError
-from test_stress import grid_run, trento_event, trento_run, white_noise
+from scenes import grid_run, trento_event, trento_run, white_noise
 
 V = {"shear": {"model": "constant", "eta_over_s": 0.2}}  # hydro.initial: auto -> navier_stokes
 

@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 # A string literal that starts with a machine-specific absolute folder.
 MACHINE_PATH = re.compile(r"""["'](/(?:tmp|work|root|home|scratch|mnt|Users)/[^"']*)["']""")
-SCANNED = ("tests", "cpp", "python", "input")
+SCANNED = ("tests", "cpp", "python", "input", "benchmarks", "docs", ".ci")
 
 
 def machine_paths(text: str) -> list[str]:
@@ -27,7 +27,7 @@ def test_no_machine_paths_in_sources() -> None:
     found = []
     for top in SCANNED:
         for p in sorted((ROOT / top).rglob("*")):
-            if p.suffix not in {".py", ".cpp", ".hpp", ".yaml", ".txt"} or p.name == Path(__file__).name:
+            if p.suffix not in {".py", ".cpp", ".hpp", ".yaml", ".txt", ".sh"} or p.name == Path(__file__).name:
                 continue
             for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
                 found += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in machine_paths(line)]
@@ -113,6 +113,23 @@ def test_every_test_module_is_in_a_layer() -> None:
     outside = [str(p.relative_to(ROOT)) for p in modules if p.parent.parent != ROOT / "tests" or p.parent.name not in LAYERS]
     assert modules and not outside, outside
     assert {p.parent.name for p in modules} == set(LAYERS)
+
+
+def test_layers_share_scenes_only_through_the_common_modules() -> None:
+    """A test module imports helpers from test modules of its own layer only; scenes that several
+    layers use live in tests/scenes.py (or tests/hydro_run.py), so that a layer can be run, moved
+    or trimmed without breaking another."""
+    from conftest import LAYERS
+
+    layer_of = {p.stem: p.parent.name for layer in LAYERS for p in (ROOT / "tests" / layer).glob("test_*.py")}
+    crossing = []
+    for p in sorted((ROOT / "tests").rglob("test_*.py")):
+        for n, line in enumerate(p.read_text().splitlines(), 1):
+            m = re.match(r"\s*(?:from (test_\w+) import|import (test_\w+))", line)
+            name = m and (m.group(1) or m.group(2))
+            if name and layer_of.get(name) != p.parent.name:
+                crossing.append(f"{p.relative_to(ROOT)}:{n}: {name} ({layer_of.get(name, 'no such module')})")
+    assert not crossing, "\n".join(crossing)
 
 
 TEST_FILE_REFERENCE = re.compile(r"\btests/(?:[a-z]+/)*test_\w+\.py")

@@ -3,7 +3,7 @@
 /// order does not depend on the number of threads.
 ///
 /// A pass body(lo, hi, acc) visits the rows a in [lo, hi) and adds each pair's contribution to
-/// acc[f][a] and acc[f][b]. The rows are cut into chunks fixed by the particle set alone (never by
+/// acc[f][a] and acc[f][b] (acc: PairSums, one per field). The rows are cut into chunks fixed by the particle set alone (never by
 /// the thread count); each chunk accumulates into a buffer of its own over the index range its
 /// pairs reach, [lo, reach] (b > a >= lo), and a particle's sum is the sum of its chunks' values
 /// in chunk order. Any number of threads then gives the same bits (docs/validation.md,
@@ -20,6 +20,20 @@
 #include "relsph/particles.hpp"
 
 namespace relsph {
+
+/// One output field of a pair pass as its body sees it: indexed by particle, over the index range
+/// [first, ...] that the chunk's pairs reach, stored from `values` on (no pointer is ever formed
+/// outside the buffer).
+class PairSums {
+ public:
+  PairSums() = default;
+  PairSums(double* values, Index first) : values_(values), first_(first) {}
+  double& operator[](Index b) const { return values_[b - first_]; }
+
+ private:
+  double* values_ = nullptr;
+  Index first_ = 0;
+};
 
 class PairLoop {
  public:
@@ -85,8 +99,12 @@ class PairLoop {
   void run(Index n, int fields, double* const* out, Body&& body) {
     if (n <= kParallelMin || chunks_ == 1) {
       // One chunk: the body writes straight into the outputs (the same bits as a buffer and a copy).
-      for (int f = 0; f < fields; ++f) std::fill(out[f], out[f] + n, 0.0);
-      body(Index(0), n, out);
+      PairSums acc[kMaxFields];
+      for (int f = 0; f < fields; ++f) {
+        std::fill(out[f], out[f] + n, 0.0);
+        acc[f] = PairSums(out[f], 0);
+      }
+      body(Index(0), n, static_cast<const PairSums*>(acc));
       return;
     }
     const std::size_t need = offset_[chunks_] * static_cast<std::size_t>(fields);
@@ -96,13 +114,13 @@ class PairLoop {
     {
 #pragma omp for schedule(dynamic, 1)
       for (int c = 0; c < chunks_; ++c) {
-        double* acc[kMaxFields];
+        PairSums acc[kMaxFields];
         for (int f = 0; f < fields; ++f) {
           double* values = chunk_values(buffer, fields, c, f);
           std::fill(values, values + (reach_[c] - lo_[c] + 1), 0.0);
-          acc[f] = values - lo_[c];  // indexed by particle: acc[f][b] for b in [lo, reach]
+          acc[f] = PairSums(values, lo_[c]);  // acc[f][b] for b in [lo, reach]
         }
-        body(lo_[c], lo_[c + 1], acc);
+        body(lo_[c], lo_[c + 1], static_cast<const PairSums*>(acc));
       }
       // (implicit barrier: every chunk is summed)
 #pragma omp for schedule(static)
@@ -115,9 +133,11 @@ class PairLoop {
           std::fill(o + lo_[r], o + lo_[r + 1], 0.0);
           for (int s = sources_[r]; s < sources_[r + 1]; ++s) {
             const int c = source_list_[s];
-            const double* values = chunk_values(buffer, fields, c, f) - lo_[c];
+            // chunk c holds rows [lo_[c], reach_[c]]; rows from lo_[r] >= lo_[c] on
+            const double* values = chunk_values(buffer, fields, c, f) + (lo_[r] - lo_[c]);
             const Index end = std::min<Index>(lo_[r + 1], reach_[c] + 1);
-            for (Index i = lo_[r]; i < end; ++i) o[i] += values[i];
+            double* orow = o + lo_[r];
+            for (Index i = 0; i < end - lo_[r]; ++i) orow[i] += values[i];
           }
         }
     }
