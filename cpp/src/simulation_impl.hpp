@@ -31,6 +31,7 @@
 #include "relsph/integrator.hpp"
 #include "relsph/kernel.hpp"
 #include "relsph/neighbours.hpp"
+#include "relsph/pair_loop.hpp"
 #include "relsph/transport.hpp"
 #include "relsph/state_archive.hpp"
 #include "relsph/units.hpp"
@@ -142,6 +143,8 @@ class Simulation final : public SimulationBase {
     // From here on a is the engine's index, src the user's (the same without sorting).
     if (ceos_) {
       auto& P = particles_;
+      for (auto* v : {&eos_s_previous_, &eos_entropy_shift_, &eos_rung_changes_, &eos_rung_entropy_}) v->assign(n, 0.0);
+      eos_move_down_.assign(n, 0);
       for (Index a = 0; a < n; ++a) {
         const Index src = user_index(a);
         double c[3] = {0.0, 0.0, 0.0};
@@ -238,6 +241,9 @@ class Simulation final : public SimulationBase {
         }
         if (settings_.time.dt > 0.0) check_fixed_step(settings_.time.dt);
         double dt = settings_.time.dt > 0.0 ? settings_.time.dt : cfl_step();
+        // No jet may lose more in the first stage than it has (sources.hpp, JET EXHAUSTION).
+        const double jet_limit = sources_ ? sources_->jet_step_limit() : std::numeric_limits<double>::infinity();
+        dt = std::min(dt, jet_limit);
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
         if (sources_) {
           const double next = sources_->next_event_time(tau_);
@@ -248,7 +254,7 @@ class Simulation final : public SimulationBase {
           }
         }
         // Hit output times exactly; a last step within 1e-9 of dt is merged into this one.
-        if (dt >= remaining * (1.0 - 1e-9)) {
+        if (dt >= remaining * (1.0 - 1e-9) && remaining <= jet_limit) {
           dt = remaining;
           lands = true;
         } else if (settings_.time.dt <= 0.0 && dt > 0.5 * remaining) {
@@ -257,7 +263,49 @@ class Simulation final : public SimulationBase {
         return dt;
       };
       step_start_ = tau_;
-      const double dt = integrator_.step(tau_, particles_.state, rhs, choose_dt);
+      const bool ladder = ceos_ && ceos_->index() == 4;
+      if (ladder) {
+        eos_step_start_ = particles_.state;
+        eos_pass_ = 0;
+        eos_late_ = false;
+      }
+      // The jets' energies at the step's start and the length the first stage assumes (the
+      // fixed dt, else the last step's): the cap of sources.hpp, JET EXHAUSTION.
+      struct StepGuard {
+        SourceSet* set;
+        ~StepGuard() {
+          if (set) set->end_step();
+        }
+      } guard{sources_ ? &*sources_ : nullptr};
+      if (sources_)
+        sources_->begin_step(particles_.layout.globals(particles_.state.data()) + kNumGlobals,
+                             settings_.time.dt > 0.0 ? settings_.time.dt : last_dt_);
+      auto chosen_dt = [&](double t) {
+        const double dt = choose_dt(t);
+        if (sources_) sources_->set_step_length(dt);
+        return dt;
+      };
+      const double dt = integrator_.step(tau_, particles_.state, rhs, chosen_dt);
+      // A ladder rung that failed after the first stage: redo the step from its start with
+      // those particles moved down there, so that each particle's step runs on one rung (a
+      // step that mixes rungs does not conserve energy to the step's order).
+      for (int redo = 0; ladder && eos_late_ && dt > 0.0 && redo < 16; ++redo) {
+        particles_.state = eos_step_start_;
+        const Index n = particles_.size();
+        for (Index a = 0; a < n; ++a) eos_move_down_[a] = particles_.eos_rung[a] != eos_first_rung_[a];
+        particles_.eos_rung = eos_first_rung_;
+        copy_eos_thermo(false);  // the warm starts of the first pass: its own solution
+        eos_entropy_shift_ = eos_first_shift_;
+        eos_rung_changes_ = eos_first_changes_;
+        eos_rung_entropy_ = eos_first_entropy_;
+        eos_pass_ = 0;
+        eos_late_ = false;
+        integrator_.step(tau_, particles_.state, rhs, [&](double) {
+          if (sources_) sources_->set_step_length(dt);
+          return dt;
+        });
+      }
+      fold_entropy_shift();
       if (finished_) break;
       tau_ = lands ? tau_target : (std::isfinite(event) ? event : tau_ + dt);
       last_dt_ = dt;
@@ -346,6 +394,10 @@ class Simulation final : public SimulationBase {
         }
       out.push_back(std::move(rung));
       out.push_back(std::move(status));
+      // The ladder's rung changes and the entropy they added (zero for every other EoS).
+      const bool ladder = ceos_ && ceos_->index() == 4 && eos_rung_changes_.size() == static_cast<std::size_t>(n);
+      out.push_back(NamedField{"eos_rung_changes", 1, ladder ? eos_rung_changes_ : std::vector<double>(n, 0.0), false});
+      out.push_back(NamedField{"eos_rung_entropy", 1, ladder ? eos_rung_entropy_ : std::vector<double>(n, 0.0), false});
     }
     if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n)) {
       NamedField f{"frozen", 1, std::vector<double>(n), false};
@@ -418,8 +470,9 @@ class Simulation final : public SimulationBase {
       particle_totals(a, y, term.data() + a);
     }
     double energy = 0.0, entropy = 0.0, mom[3] = {0, 0, 0};
+    const bool shifted = !eos_entropy_shift_.empty();
     for (Index a = 0; a < n; ++a) {
-      entropy += particles_.weight[a] * S[a];
+      entropy += particles_.weight[a] * (shifted ? S[a] + eos_entropy_shift_[a] : S[a]);
       energy += term[a];
       for (int k = 0; k < D; ++k) mom[k] += term[(1 + k) * n + a];
     }
@@ -530,12 +583,15 @@ class Simulation final : public SimulationBase {
     add("particles.shock_capturing", shock_);
     m.emplace_back("neighbours.list", static_cast<double>(neighbours_.list_bytes()));
     m.emplace_back("neighbours.build_scratch", static_cast<double>(neighbours_.bytes() - neighbours_.list_bytes()));
-    add("pair_buffers.pair_buffers", pair_buffers_);
+    add("pair_buffers.pair_buffers", pair_loop_.buffer());
+    add("pair_buffers.work_terms", work_terms_);
     add("freezeout.previous_criterion", previous_criterion_);
     add("freezeout.previous", previous_);
     add("freezeout.frozen", frozen_);
     add("freezeout.dead", dead_);
     add("freezeout.dead_scratch", dead_scratch_);
+    add("freezeout.dead_cluster", dead_cluster_);
+    add("freezeout.dead_guess", dead_guess_);
     add("freezeout.skip_row", skip_row_);
     add("freezeout.crossing_wanted", crossing_wanted_);
     add("freezeout.crossing_value", crossing_value_);
@@ -661,12 +717,10 @@ class Simulation final : public SimulationBase {
 
   /// A symmetric pair pass over the half list: body(lo, hi, acc) visits the rows a in [lo, hi)
   /// and adds each pair's contributions to acc[f][a] and acc[f][b] (b > a) for the `fields`
-  /// output arrays out[f] (n values each), which hold the sums afterwards. One thread writes
-  /// straight into out. Several threads each accumulate into a private buffer (allocated once,
-  /// reused); a thread whose rows start at lo touches only indices >= lo, so the buffers are
-  /// zeroed and summed from lo on, each thread reducing its own rows in thread order: the
-  /// result is deterministic for a fixed thread count and needs no atomics.
-  static constexpr int kMaxPairFields = 30;
+  /// output arrays out[f] (n values each), which hold the sums afterwards. The rows run in
+  /// chunks fixed by the particle set, each into its own buffer, summed in chunk order
+  /// (cpp/include/relsph/pair_loop.hpp): the same bits for any thread count, no atomics.
+  static constexpr int kMaxPairFields = PairLoop::kMaxFields;
 
   /// Pairs are evaluated in blocks of a row: the separations are gathered, then the kernel of
   /// the whole block is computed in one branch-free, vectorised loop (two pairs per sqrt and
@@ -697,33 +751,8 @@ class Simulation final : public SimulationBase {
   template <class Body>
   void symmetric_pass(int fields, double* const* out, Body&& body) {
     const Index n = particles_.size();
-#pragma omp parallel if (n > kParallelMin)
-    {
-      const int nt = omp_get_num_threads(), t = omp_get_thread_num();
-      if (nt == 1) {
-        for (int f = 0; f < fields; ++f) std::fill(out[f], out[f] + n, 0.0);
-        body(Index(0), n, out);
-      } else {
-        const Index lo = n * t / nt, hi = n * (t + 1) / nt;
-        const std::size_t need = static_cast<std::size_t>(nt) * fields * n;
-#pragma omp single
-        if (pair_buffers_.size() < need) pair_buffers_.resize(need);
-        // (implicit barrier: the buffer is in place for every thread)
-        double* acc[kMaxPairFields] = {};
-        for (int f = 0; f < fields; ++f) {
-          acc[f] = pair_buffers_.data() + (static_cast<std::size_t>(t) * fields + f) * n;
-          std::fill(acc[f] + lo, acc[f] + n, 0.0);
-        }
-        body(lo, hi, acc);
-#pragma omp barrier
-        for (int f = 0; f < fields; ++f)
-          for (Index i = lo; i < hi; ++i) {
-            double sum = 0.0;
-            for (int q = 0; q <= t; ++q) sum += pair_buffers_[(static_cast<std::size_t>(q) * fields + f) * n + i];
-            out[f][i] = sum;
-          }
-      }
-    }
+    pair_loop_.plan(n, neighbours_.offsets(), neighbours_.indices(), neighbours_.builds());
+    pair_loop_.run(n, fields, out, std::forward<Body>(body));
   }
 
   /// Derived quantities of the state in the state vector at the current time. Viscous runs
@@ -825,9 +854,9 @@ class Simulation final : public SimulationBase {
     }
     const int fields = base_fields + (live ? 1 : 0);
     const int lf = base_fields;
-    symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
-      double* as = acc[0];
-      double* ads = acc[1];
+    symmetric_pass(fields, out, [&](Index lo, Index hi, const PairSums* acc) {
+      const PairSums& as = acc[0];
+      const PairSums& ads = acc[1];
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) {
           as[a] += nu[a] * w0;  // a dead particle's sums are not read; this keeps sigma* > 0
@@ -972,7 +1001,7 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int m = 0; m < fields; ++m) out[m] = deconvolution_.data() + static_cast<std::size_t>(m) * n;
     const std::uint8_t* usable = correction_usable_.data();
-    symmetric_pass(fields, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(fields, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;  // a dead row: its pairs feed dead particles only
         double xa[D], Ga[F], row[F] = {}, unusable = 0.0, m1[D] = {};
@@ -1117,48 +1146,94 @@ class Simulation final : public SimulationBase {
     b.rung = P.eos_rung.data();
     b.status = P.eos_status.data();
     b.skip = (skip_dead_ && !dead_.empty()) ? dead_.data() : nullptr;
-    // Families solved iteratively (tanh_conformal, lattice, the ladder) start from the previous
-    // solution moved along its isentrope: with s/n fixed and mu/T nearly so, d ln T = c_s^2 d ln s,
-    // so T -> T (s_new/s_old)^{c_s^2}, mu -> mu T_new/T_old. It saves about one of the four pressure
-    // evaluations a 1 % change of the densities costs from the unmoved guess (docs/performance.md).
-    const bool predict = solved_iteratively(*ceos_);
+    // Each particle's previous solution: the warm start of the families solved iteratively,
+    // moved along its isentrope (eos_engine.hpp), and the ladder's rung and energy at a rung change.
+    b.s_previous = eos_s_previous_.data();
+    b.predict = solved_iteratively(*ceos_);
+    b.rung_changes = eos_rung_changes_.data();
+    b.gamma = P.gamma.data();
+    b.move_down = eos_move_down_.data();
+    bool changed = false;
+    double* shift = eos_entropy_shift_.data();
     Index bad = n;
-#pragma omp parallel reduction(min : bad) if (n > kParallelMin)
+#pragma omp parallel reduction(min : bad) reduction(|| : changed) if (n > kParallelMin)
     {
       const int nt = omp_get_num_threads(), t = omp_get_thread_num();
       const Index lo = n * t / nt, hi = n * (t + 1) / nt;
       for (Index a = lo; a < hi; ++a) {
         const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
-        const double s_old = P.entropy_density[a];
-        P.entropy_density[a] = S[a] * sigma;
-        if (predict && s_old > 0.0 && P.temperature[a] > 0.0 && P.entropy_density[a] > 0.0 && !is_dead(a)) {
-          const double scale = std::exp(P.sound_speed_squared[a] * std::log(P.entropy_density[a] / s_old));
-          if (std::isfinite(scale) && scale > 0.5 && scale < 2.0) {
-            P.temperature[a] *= scale;
-            for (int X = 0; X < 3; ++X) P.chemical_potential[X * n + a] *= scale;
-          }
-        }
+        eos_s_previous_[a] = P.entropy_density[a];
+        P.entropy_density[a] = (S[a] + shift[a]) * sigma;
         if constexpr (Charged)
           for (int X = 0; X < 3; ++X) P.charge_density[X * n + a] = rest_specific_charge(y, a, X, J) * sigma;
       }
       const Index first = evaluate_thermo_block(*ceos_, b, lo, hi);
       if (first >= 0) bad = std::min(bad, first);
-      if constexpr (!Viscous)
-        for (Index a = lo; a < hi; ++a) {
-          const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+      for (Index a = lo; a < hi; ++a) {
+        const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
+        const double s_in = (S[a] + shift[a]) * sigma;
+        if (P.entropy_density[a] != s_in) {  // a rung change: the new rung's s at the particle's e, n
+          const double dS = P.entropy_density[a] / sigma - (S[a] + shift[a]);
+          shift[a] += dS;
+          eos_rung_entropy_[a] += P.weight[a] * dS;
+          changed = true;
+        }
+        if constexpr (!Viscous) {
           P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
           P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
         }
+      }
     }
+    std::fill(eos_move_down_.begin(), eos_move_down_.end(), std::uint8_t{0});
+    if (eos_pass_ == 0) {  // the step's start state: what a redone step starts from
+      eos_first_thermo_.resize(8 * static_cast<std::size_t>(n));
+      copy_eos_thermo(true);
+      eos_first_rung_ = P.eos_rung;
+      eos_first_shift_ = eos_entropy_shift_;
+      eos_first_changes_ = eos_rung_changes_;
+      eos_first_entropy_ = eos_rung_entropy_;
+    } else if (changed) {
+      eos_late_ = true;
+    }
+    ++eos_pass_;
     if (bad < n) {
       std::string densities = "s = " + format_number(P.entropy_density[bad]) + " 1/fm^3";
       if constexpr (Charged)
         for (int X = 0; X < 3; ++X)
           densities += std::string(", n_") + kChargeNames[X] + " = " + format_number(P.charge_density[X * n + bad]);
       throw Error("EoS inversion failed for particle " + std::to_string(user_index(bad)) + " at tau = " + format_number(tau) +
-                  " fm/c after step " + std::to_string(steps_) + " (" + densities + ", " + family_name(*ceos_) +
-                  " EoS: " + to_string(static_cast<InversionStatus>(P.eos_status[bad])) + ")");
+                  " fm/c after step " + std::to_string(steps_) + " (" + densities + "; " + describe_failure(*ceos_, b, bad) +
+                  ")");
     }
+  }
+
+  /// Saves (to true) or restores the charged pass's per-particle solution (T, mu, e, p, c_s^2, s).
+  void copy_eos_thermo(bool save) {
+    auto& P = particles_;
+    const std::size_t n = static_cast<std::size_t>(P.size());
+    double* keep = eos_first_thermo_.data();
+    std::vector<double>* fields[5] = {&P.temperature, &P.energy_density, &P.pressure, &P.sound_speed_squared,
+                                      &P.entropy_density};
+    for (int k = 0; k < 5; ++k) {
+      double* f = fields[k]->data();
+      if (save) std::copy(f, f + n, keep + k * n);
+      else std::copy(keep + k * n, keep + (k + 1) * n, f);
+    }
+    if (save) std::copy(P.chemical_potential.begin(), P.chemical_potential.end(), keep + 5 * n);
+    else std::copy(keep + 5 * n, keep + 8 * n, P.chemical_potential.begin());
+  }
+
+  /// A ladder rung change (charged_thermo_pass) changes the particle's entropy so that its
+  /// energy and charges stay: within a step the change rides on eos_entropy_shift_, after the
+  /// step it goes into the state (the integrator's registers never see it).
+  void fold_entropy_shift() {
+    if (eos_entropy_shift_.empty()) return;
+    double* S = particles_.layout.specific_entropy(particles_.state.data());
+    for (Index a = 0; a < particles_.size(); ++a)
+      if (eos_entropy_shift_[a] != 0.0) {
+        S[a] += eos_entropy_shift_[a];
+        eos_entropy_shift_[a] = 0.0;
+      }
   }
 
   /// dy/dtau of the full primary state (the integrator's callback).
@@ -1196,10 +1271,17 @@ class Simulation final : public SimulationBase {
 
   // ---------------------------------------------------------------- dead particles
 
-  /// A particle is dead when it has frozen out and no live (unfrozen) particle is in its
-  /// neighbour list (support + skin): it can no longer influence live fluid, so it stops being
-  /// evolved (its rates are zero, its EoS and viscous algebra are skipped) until a live particle
-  /// comes within reach again. Evaluated at the start of every step (freezeout.skip_dead).
+  /// A particle is dead when it has frozen out and its whole cluster -- the particles it is
+  /// connected to through neighbour lists (support + skin), directly or through others -- has
+  /// frozen out too and receives no source deposit: such a cluster exchanges nothing with live
+  /// fluid, so its particles stop being evolved (their rates are zero, their EoS and viscous
+  /// algebra are skipped) until a live particle comes within reach again. No pair ever joins a
+  /// dead and an evolved particle, so the evolved fluid conserves energy and momentum as without
+  /// skip_dead; a dead particle enters the totals with the energy and momentum it died with.
+  /// (Killing every frozen particle with no unfrozen neighbour, frozen evolved ones included,
+  /// left pairs of a dead and an evolved particle in the sums: the evolved one felt the dead
+  /// one's pressure, which felt nothing back, and an expanding viscous blob lost 6 % of its
+  /// energy; docs/physics.md §9.3.) Evaluated at the start of every step (freezeout.skip_dead).
   void mark_dead(const double* y) {
     const Index n = particles_.size();
     const bool rows_were_skipped = rows_to_skip() != nullptr;  // in the evaluation just done
@@ -1207,26 +1289,40 @@ class Simulation final : public SimulationBase {
     if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
     dead_.assign(n, 0);
     if (frozen_.size() != static_cast<std::size_t>(n)) return;
-    std::vector<std::uint8_t>& near = dead_scratch_;
-    near.assign(n, 0);
+    // Clusters by union-find over the pairs of the list (the root of each is its smallest
+    // index, so the result does not depend on the pair order).
+    std::vector<Index>& root = dead_cluster_;
+    root.resize(static_cast<std::size_t>(n));
+    for (Index a = 0; a < n; ++a) root[a] = a;
+    auto find = [&root](Index a) {
+      while (root[a] != a) {
+        root[a] = root[root[a]];
+        a = root[a];
+      }
+      return a;
+    };
     const auto& off = neighbours_.offsets();
     const auto& idx = neighbours_.indices();
     for (Index a = 0; a < n; ++a)
       for (Index p = off[a]; p < off[a + 1]; ++p) {
-        const Index b = idx[p];
-        if (!frozen_[b]) near[a] = 1;
-        if (!frozen_[a]) near[b] = 1;
+        const Index ra = find(a), rb = find(idx[p]);
+        if (ra != rb) root[std::max(ra, rb)] = std::min(ra, rb);
       }
-    // a particle a source deposits into is alive (what it receives must go into its state)
+    // A cluster is live if it holds an unfrozen particle or one a source deposits into (what
+    // it receives must go into its state).
+    std::vector<std::uint8_t>& live = dead_scratch_;
+    live.assign(n, 0);
+    for (Index a = 0; a < n; ++a)
+      if (!frozen_[a]) live[find(a)] = 1;
     if (sources_ && source_dP_.size() >= static_cast<std::size_t>(n))
       for (Index a = 0; a < n; ++a)
-        if (source_dP_[a] != 0.0) near[a] = 1;
+        if (source_dP_[a] != 0.0) live[find(a)] = 1;
     if (sources_ && source_dN_.size() >= static_cast<std::size_t>(3 * n))
       for (Index a = 0; a < 3 * n; ++a)
-        if (source_dN_[a] != 0.0) near[a % n] = 1;
+        if (source_dN_[a] != 0.0) live[find(a % n)] = 1;
     Index count = 0;
     for (Index a = 0; a < n; ++a) {
-      dead_[a] = frozen_[a] && !near[a];
+      dead_[a] = frozen_[a] && !live[find(a)];
       count += dead_[a];
     }
     dead_count_ = count;
@@ -1236,6 +1332,14 @@ class Simulation final : public SimulationBase {
     dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
     for (Index a = 0; a < n; ++a)
       if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
+    // The warm start of an iterative EoS inversion (charged_thermo_pass) that a particle dies
+    // with: it restarts from it when it revives, whatever a refresh (snapshot) computed for it in
+    // between, so that a snapshot does not change the evolution.
+    if (ceos_) {
+      dead_guess_.resize(static_cast<std::size_t>(kDeadGuess) * n);
+      for (Index a = 0; a < n; ++a)
+        if (dead_[a] && !was_dead_[a]) swap_dead_guess(a, true);
+    }
     // A particle that revives was skipped in the evaluation just done: its EoS, stresses (and,
     // where its row was skipped, sigma*) are those of its death. Bring them up to date before
     // the totals and the jets read them, and count the jump of its energy from the one it was
@@ -1250,6 +1354,9 @@ class Simulation final : public SimulationBase {
       density_pass(y, tau_, revival_rates_.data());
       skip_row_builds_ = builds;
     }
+    if (ceos_ && dead_guess_.size() == static_cast<std::size_t>(kDeadGuess) * n)
+      for (Index a = 0; a < n; ++a)
+        if (was_dead_[a] && !dead_[a]) swap_dead_guess(a, false);
     thermo_pass(y, tau_);
     double term[1 + D];
     for (Index a = 0; a < n; ++a)
@@ -1258,6 +1365,21 @@ class Simulation final : public SimulationBase {
         revival_energy_ += term[0] - dead_totals_[a];
       }
     revivals_ += revived;
+  }
+
+  /// The warm start of particle a's EoS inversion (T, mu_B,S,Q, s, c_s^2: what charged_thermo_pass
+  /// starts from) into dead_guess_ (store) or back from it.
+  static constexpr int kDeadGuess = 6;
+  void swap_dead_guess(Index a, bool store) {
+    const Index n = particles_.size();
+    auto& P = particles_;
+    double* fields[kDeadGuess] = {&P.temperature[a], &P.chemical_potential[a], &P.chemical_potential[n + a],
+                                  &P.chemical_potential[2 * n + a], &P.entropy_density[a], &P.sound_speed_squared[a]};
+    for (int f = 0; f < kDeadGuess; ++f) {
+      double& saved = dead_guess_[static_cast<std::size_t>(f) * n + a];
+      if (store) saved = *fields[f];
+      else *fields[f] = saved;
+    }
   }
 
   /// Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
@@ -1446,7 +1568,7 @@ class Simulation final : public SimulationBase {
     {
       double* out[kMaxPairFields];
       for (int m = 0; m < 3 * D; ++m) out[m] = P.alpha_gradient.data() + static_cast<std::size_t>(m) * n;
-      symmetric_pass(3 * D, out, [&](Index lo, Index hi, double* const* acc) {
+      symmetric_pass(3 * D, out, [&](Index lo, Index hi, const PairSums* acc) {
         for (Index a = lo; a < hi; ++a) {
           double xa[D], sum[3][D] = {}, alpha_a[3];
           for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
@@ -1486,7 +1608,7 @@ class Simulation final : public SimulationBase {
     {
       double* out[kMaxPairFields];
       for (int X = 0; X < 3; ++X) out[X] = P.current_divergence.data() + static_cast<std::size_t>(X) * n;
-      symmetric_pass(3, out, [&](Index lo, Index hi, double* const* acc) {
+      symmetric_pass(3, out, [&](Index lo, Index hi, const PairSums* acc) {
         for (Index a = lo; a < hi; ++a) {
           double xa[D], sum[3] = {0, 0, 0}, qa[3][D];
           for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
@@ -1618,8 +1740,10 @@ class Simulation final : public SimulationBase {
     double* dS = L.specific_entropy(dydt);
     const auto& P = particles_;
     const bool src = sources_.has_value() || diffusion_;
-    double work_rate = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
+    // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
+    // any thread count; dead particles do no work).
+    work_terms_.assign(static_cast<std::size_t>(n), 0.0);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
         free_streaming_rates(a, y, tau, dydt);
@@ -1671,9 +1795,11 @@ class Simulation final : public SimulationBase {
         double ue2 = 0.0;
         if constexpr (kEta >= 0) ue2 = u[kEta] * u[kEta];
         const double sigma = P.sigma_star[a] / (J * g);
-        work_rate += P.weight[a] * (w * sigma * ue2 + P.pressure[a]) / P.sigma_star[a];
+        work_terms_[a] = P.weight[a] * (w * sigma * ue2 + P.pressure[a]) / P.sigma_star[a];
       }
     }
+    double work_rate = 0.0;
+    for (const double term : work_terms_) work_rate += term;
     L.globals(dydt)[kLongitudinalWork] = work_rate;
   }
 
@@ -1806,7 +1932,7 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
     if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
     const double inv_tau = 1.0 / tau;
-    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
         double xa[D], sum[D], heat = 0.0, row_signal = 0.0;
@@ -1871,7 +1997,7 @@ class Simulation final : public SimulationBase {
     const double* uh[3];
     for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
     if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
-    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, double* const* acc) {
+    symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
         double xa[D], sum[D], Za[D * D], heat = 0.0, row_signal = 0.0;
@@ -2014,8 +2140,10 @@ class Simulation final : public SimulationBase {
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
     const bool src = sources_.has_value() || diffusion_;
-    double work_rate = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : work_rate) if (n > kParallelMin)
+    // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
+    // any thread count; dead particles do no work).
+    work_terms_.assign(static_cast<std::size_t>(n), 0.0);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) {
         free_streaming_rates(a, y, tau, dydt);
@@ -2055,15 +2183,18 @@ class Simulation final : public SimulationBase {
         double pi[4][4] = {};
         if (p.shear) viscous::reconstruct_shear<double>(p.u, p.p5, pi);
         const double t33 = (p.e + p.P + p.Pi) * p.u[3] * p.u[3] + p.P + p.Pi + pi[3][3];
-        work_rate += P.weight[a] * t33 / p.sigma_star;
+        work_terms_[a] = P.weight[a] * t33 / p.sigma_star;
       }
     }
+    double work_rate = 0.0;
+    for (const double term : work_terms_) work_rate += term;
     L.globals(dydt)[kLongitudinalWork] = work_rate;
   }
 
   /// Initial pi and Pi: given (output layout, GeV/fm^3), or Navier-Stokes values
   /// pi = 2 eta sigma, Pi = -zeta theta from the engine's gradients (iterated, since sigma
-  /// depends on the acceleration, which depends on pi).
+  /// depends on the acceleration, which depends on pi), bounded where the gradients are not
+  /// resolved (hydro.navier_stokes_bound).
   void initialise_viscous(const double* shear_stress, const double* bulk_pressure, bool navier_stokes) {
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
@@ -2096,8 +2227,26 @@ class Simulation final : public SimulationBase {
         viscous::Kinematics kin;
         viscous::kinematics(p, acc, kin, p.corrected ? p.dudx_corrected : p.dudx);  // as the relaxation sees it
         static constexpr int ia[5] = {1, 1, 1, 2, 2}, ib[5] = {1, 2, 3, 2, 3};
-        for (int q = 0; q < kShear; ++q) next[q * n + a] = shear_on_ ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
-        next[kShear * n + a] = bulk_on_ ? -p.tc.zeta * kin.theta : 0.0;
+        double p5[kShear];
+        for (int q = 0; q < kShear; ++q) p5[q] = shear_on_ ? 2.0 * p.tc.eta * kin.sigma[ia[q]][ib[q]] : 0.0;
+        double Pi = bulk_on_ ? -p.tc.zeta * kin.theta : 0.0;
+        // The bound (hydro.navier_stokes_bound, docs/physics.md §4.6): where the first-order
+        // stresses would take a principal pressure P + Pi + lambda_i below (1 - bound) P, pi and
+        // Pi are scaled down together to that point. |lambda_i| <= sqrt(2/3) sqrt(pi:pi) for a
+        // traceless pi, so (|Pi| + sqrt(2/3) sqrt(pi:pi)) / P <= bound is the condition.
+        const double bound = settings_.hydro.navier_stokes_bound;
+        if (bound > 0.0) {
+          double pi[4][4] = {};
+          if (shear_on_) viscous::reconstruct_shear<double>(p.u, p5, pi);
+          const double stress = std::abs(Pi) + std::sqrt(2.0 / 3.0) * std::sqrt(std::max(0.0, viscous::contract(pi, pi)));
+          if (stress > bound * p.P) {
+            const double f = bound * p.P / stress;
+            for (int q = 0; q < kShear; ++q) p5[q] *= f;
+            Pi *= f;
+          }
+        }
+        for (int q = 0; q < kShear; ++q) next[q * n + a] = p5[q];
+        next[kShear * n + a] = Pi;
       }
       for (Index a = 0; a < n; ++a) {
         for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] = next[q * n + a];
@@ -2436,7 +2585,7 @@ class Simulation final : public SimulationBase {
 
   /// The quantities that bound the step, reduced over the evolved particles (particle indices
   /// are left at -1: limiting_particles() finds them when a message or a query needs them).
-  StepLimits limit_values() const {
+  StepLimits limit_values(bool acceleration = true) const {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
@@ -2451,7 +2600,7 @@ class Simulation final : public SimulationBase {
         if (shear) relax = std::min(relax, P.tau_pi[a]);
         if (bulk) relax = std::min(relax, P.tau_Pi[a]);
       }
-      if constexpr (Viscous) strain = std::max(strain, deformation_rate_of(a));
+      if constexpr (Viscous) strain = std::max(strain, deformation_rate_of(a, acceleration));
     }
     if constexpr (Charged)
       if (diffusion_)
@@ -2475,9 +2624,23 @@ class Simulation final : public SimulationBase {
     const double s = eom::signal_speed(v, std::sqrt(particles_.sound_speed_squared[a]));
     return shock_ready() ? std::max(s, shock_[kShockSignal * particles_.size() + a]) : s;
   }
-  /// Deformation rate in the fluid frame: max(|theta|, sqrt(sigma:sigma)) [1/fm].
-  double deformation_rate_of(Index a) const {
-    return std::max(std::abs(particles_.expansion_rate[a]), std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])));
+  /// Deformation rate [1/fm]: max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)), f =
+  /// time.deformation_factor, l = min(h, tau h_eta). The last term is the deformation the
+  /// acceleration builds within the step: velocities that differ by |du/dtau| dt over a kernel
+  /// length deform by |du/dtau| dt^2/l in a step, which stays below f for dt <= f/rate (the SPH
+  /// force condition dt ~ sqrt(l/|a|), Monaghan 1992). It matters where the fluid starts at rest
+  /// but far from equilibrium (lumpy initial states: theta = sigma = 0 at the first step).
+  /// (acceleration = false: the first two only, the fixed step's stability bound.)
+  double deformation_rate_of(Index a, bool acceleration = true) const {
+    const double plain = std::max(std::abs(particles_.expansion_rate[a]), std::sqrt(std::max(0.0, particles_.shear_rate_squared[a])));
+    if (!acceleration) return plain;
+    const Index n = particles_.size();
+    double a2 = 0.0;
+    for (int k = 0; k < D; ++k) a2 += particles_.acceleration[k * n + a] * particles_.acceleration[k * n + a];
+    double length = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
+    const double built = std::sqrt(settings_.time.deformation_factor * std::sqrt(a2) / length);
+    return std::max(plain, built);
   }
   /// The shock-capturing fields hold an evaluation of this particle set.
   bool shock_ready() const {
@@ -2489,7 +2652,7 @@ class Simulation final : public SimulationBase {
     return tau_V;
   }
   /// The (user-index) particles that set each limit of lim (exact matches of the reduced values).
-  void limiting_particles(StepLimits& lim) const {
+  void limiting_particles(StepLimits& lim, bool acceleration = true) const {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
@@ -2502,7 +2665,7 @@ class Simulation final : public SimulationBase {
           lim.relaxation_particle = user_index(a);
       }
       if constexpr (Viscous)
-        if (lim.deformation_particle < 0 && deformation_rate_of(a) == lim.deformation_rate)
+        if (lim.deformation_particle < 0 && deformation_rate_of(a, acceleration) == lim.deformation_rate)
           lim.deformation_particle = user_index(a);
       if constexpr (Charged)
         if (diffusion_ && lim.relaxation_particle < 0 && diffusion_relaxation_time_of(a) == lim.relaxation_time)
@@ -2512,7 +2675,7 @@ class Simulation final : public SimulationBase {
 
   /// Adaptive step: cfl times the shortest kernel length over the fastest signal; viscous
   /// runs also resolve the fastest relaxation: dt <= relaxation_factor min(tau_pi, tau_Pi),
-  /// and the fastest deformation: dt <= deformation_factor / max(|theta|, sqrt(sigma:sigma)).
+  /// and the fastest deformation: dt <= deformation_factor / deformation_rate_of (which includes the acceleration).
   double adaptive_step(const StepLimits& lim, const char** limiter) const {
     const double smax = lim.signal_speed, relax = lim.relaxation_time, strain = lim.deformation_rate;
     double dt = smax > 0.0 ? settings_.time.cfl * lim.length / smax : settings_.time.dt_max;
@@ -2536,7 +2699,9 @@ class Simulation final : public SimulationBase {
   }
 
   /// Which limit, its value and the particle that sets it, for messages.
-  std::string describe_limit(const StepLimits& lim, const std::string& limiter) const {
+  /// acceleration: whether the deformation rate includes the acceleration term (the adaptive
+  /// step's; the fixed step's stability bound leaves it out).
+  std::string describe_limit(const StepLimits& lim, const std::string& limiter, bool acceleration = true) const {
     auto particle = [](Index p) { return p >= 0 ? "particle " + std::to_string(p) : std::string("no particle"); };
     if (limiter == "cfl")
       return "CFL limit (signal speed " + format_number(lim.signal_speed) + " of " + particle(lim.signal_particle) +
@@ -2545,8 +2710,9 @@ class Simulation final : public SimulationBase {
       return "relaxation limit (relaxation time " + format_number(lim.relaxation_time) + " fm/c of " +
              particle(lim.relaxation_particle) + ")";
     if (limiter == "deformation")
-      return "deformation limit (deformation rate max(|theta|, sqrt(sigma:sigma)) " + format_number(lim.deformation_rate) +
-             " 1/fm of " + particle(lim.deformation_particle) + ")";
+      return std::string("deformation limit (deformation rate max(|theta|, sqrt(sigma:sigma)") +
+             (acceleration ? ", sqrt(f |du/dtau|/l))" : ")") + " " + format_number(lim.deformation_rate) + " 1/fm of " +
+             particle(lim.deformation_particle) + ")";
     return "time.dt_max";
   }
 
@@ -2568,7 +2734,7 @@ class Simulation final : public SimulationBase {
   /// RK2's interval is [-2, 0], RK3's and RK4's reach further) and dt <= 1 / deformation rate
   /// (no particle deforms by order one in a step). Checked before every fixed step.
   void check_fixed_step(double dt) const {
-    StepLimits lim = limit_values();
+    StepLimits lim = limit_values(false);  // the stability bound: no acceleration term
     const char* limiter = nullptr;
     double bound = std::numeric_limits<double>::infinity();
     if (lim.signal_speed > 0.0 && lim.length / lim.signal_speed < bound) {
@@ -2584,10 +2750,10 @@ class Simulation final : public SimulationBase {
       limiter = "deformation";
     }
     if (!(dt > bound)) return;
-    limiting_particles(lim);
+    limiting_particles(lim, false);
     throw Error("time.dt = " + format_number(dt) + " fm/c exceeds the stability bound " + format_number(bound) +
                 " fm/c of the explicit step at tau = " + format_number(tau_) + " fm/c, set by the " +
-                describe_limit(lim, limiter) + "; use the adaptive step (leave time.dt out) or a smaller time.dt");
+                describe_limit(lim, limiter, false) + "; use the adaptive step (leave time.dt out) or a smaller time.dt");
   }
 
  public:
@@ -2598,6 +2764,7 @@ class Simulation final : public SimulationBase {
     if (state == nullptr) throw Error("restore: the saved state is of another kind of simulation");
     if (state != this) *this = *state;
     coordinate_velocity_ = nullptr;  // pointed into the other object's rates buffer
+    pair_loop_.invalidate();
   }
 
   std::string save_state() const override {
@@ -2614,6 +2781,7 @@ class Simulation final : public SimulationBase {
     serialize_state(r);
     if (!r.done()) throw Error("checkpoint: the saved state has trailing bytes (corrupt, or another build)");
     coordinate_velocity_ = nullptr;
+    pair_loop_.invalidate();
   }
 
   StepLimits step_limits() const override {
@@ -2709,20 +2877,25 @@ class Simulation final : public SimulationBase {
 
   /// Every member that changes during a run (the rest comes from the settings, the EoS and
   /// set_sources; scratch buffers are rebuilt by the next evaluation). A new state member must be
-  /// listed here: tests/test_checkpoint.py resumes each feature and compares bit for bit.
+  /// listed here: tests/io/test_checkpoint.py resumes each feature and compares bit for bit.
   template <class Archive>
   void serialize_state(Archive& a) {
     a.io(particles_), a.io(neighbours_), a.io(particle_id_);
     a.io(tau_), a.io(last_dt_), a.io(steps_), a.io(step_start_), a.io(timings_), a.io(initialised_);
     a.io(source_dP_), a.io(source_dN_);
     if (sources_) sources_->serialize_history(a);
-    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
+    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(dead_guess_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
     a.io(regulated_), a.io(regulator_pending_), a.io(regulator_energy_), a.io(revival_energy_), a.io(revivals_);
     a.io(revival_rates_), a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
     a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
     a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
     a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
     a.io(shock_);
+    // Charged EoS: the previous s (warm start), the ladder's per-particle rung-change counts and
+    // entropy, and its pending moves (the rung itself is particles_.eos_rung). The step-redo
+    // copies (eos_step_start_, eos_first_*) are rebuilt at the start of every step.
+    a.io(eos_s_previous_), a.io(eos_entropy_shift_), a.io(eos_rung_changes_), a.io(eos_rung_entropy_);
+    a.io(eos_move_down_), a.io(eos_pass_), a.io(eos_late_);
   }
 
   Settings settings_;
@@ -2743,7 +2916,9 @@ class Simulation final : public SimulationBase {
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
   bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
   std::vector<std::uint8_t> dead_, dead_scratch_, was_dead_;
+  std::vector<Index> dead_cluster_;  ///< mark_dead's union-find roots
   std::vector<double> dead_totals_;  ///< energy and momentum of each dead particle at its death (stride n)
+  std::vector<double> dead_guess_;   ///< charged EoS: the warm start each dead particle died with (swap_dead_guess)
   std::vector<std::uint8_t> skip_row_;  ///< rows the pair passes skip (rows_to_skip)
   std::int64_t skip_row_builds_ = -1;   ///< the list build skip_row_ belongs to
   Index dead_count_ = 0;
@@ -2757,7 +2932,8 @@ class Simulation final : public SimulationBase {
   /// the force pass of the same state (viscous runs recompute them instead, see density_pass).
   std::vector<double> pair_factors_;
   std::vector<std::int32_t> particle_id_;  ///< sph.sort_particles: user index of each engine particle
-  std::vector<double> pair_buffers_;  ///< per-thread accumulators of the symmetric pair passes (> 1 thread)
+  PairLoop pair_loop_;  ///< chunks and buffers of the symmetric pair passes
+  std::vector<double> work_terms_;  ///< per-particle longitudinal work rates of one evaluation
   RungeKutta integrator_;
   FreezeoutCriterion criterion_;
   NeighbourList neighbours_;
@@ -2774,6 +2950,17 @@ class Simulation final : public SimulationBase {
   double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
   long revivals_ = 0;                      ///< dead particles that came back to life
   std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
+  // Charged EoS families (charged_thermo_pass), per particle: s of the previous solution; the
+  // entropy a ladder rung change added within the current step (specific, folded into the state
+  // after it); cumulative rung changes and the entropy they added (nu Delta S; snapshot fields).
+  std::vector<double> eos_s_previous_, eos_entropy_shift_, eos_rung_changes_, eos_rung_entropy_;
+  // The ladder's step redo (advance): the state at the step's start, the per-particle EoS
+  // values after the step's first pass, the particles to move down, the pass count in the step
+  // and whether a rung changed after its first pass.
+  std::vector<double> eos_step_start_, eos_first_shift_, eos_first_changes_, eos_first_entropy_, eos_first_thermo_;
+  std::vector<std::uint8_t> eos_first_rung_, eos_move_down_;
+  int eos_pass_ = 0;
+  bool eos_late_ = false;
   std::vector<double> correction_ugrad_;   ///< sph.gradient_correction: the difference sums of u_hat (D*D n)
   std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
   std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)

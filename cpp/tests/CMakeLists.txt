@@ -1,4 +1,4 @@
-# The engine's C++ unit tests, a project of their own: tests/test_cpp_units.py configures it in
+# The engine's C++ unit tests, a project of their own: tests/cpp/test_cpp_units.py configures it in
 # a temporary folder (cmake -S cpp/tests -B ...), so that Eigen and OpenMP are found the way the
 # engine's build finds them, on any machine, and runs it with ctest.
 cmake_minimum_required(VERSION 3.18)
@@ -21,7 +21,7 @@ function(relsph_unit_test name)
     add_executable(${target} ${name}.cpp ${ARGN})
     target_include_directories(${target} PRIVATE ${RELSPH_CPP}/include)
     target_link_libraries(${target} PRIVATE Eigen3::Eigen)
-    target_compile_options(${target} PRIVATE -Wall -Wextra)
+    target_compile_options(${target} PRIVATE -Wall -Wextra -ffp-contract=off)  # as the engine (CMakeLists.txt)
     if(variant STREQUAL "openmp" AND OpenMP_CXX_FOUND)
       target_link_libraries(${target} PRIVATE OpenMP::OpenMP_CXX)
     else()
@@ -34,3 +34,4 @@ function(relsph_unit_test name)
 endfunction()
 
 relsph_unit_test(test_sources ${RELSPH_CPP}/src/sources.cpp)
+relsph_unit_test(test_pair_loop)

@@ -228,9 +228,9 @@ class LatticeEoS:
     """
     BQS Taylor lattice EoS (arXiv:1902.06723) joined to an HRG below T_switch (docs/eos.md).
     """
-    def __init__(self, table: LatticeTable, T_switch: typing.SupportsFloat | typing.SupportsIndex = 0.145, dT_switch: typing.SupportsFloat | typing.SupportsIndex = 0.02, mu_over_T_max: typing.SupportsFloat | typing.SupportsIndex = 2.5, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12) -> None:
+    def __init__(self, table: LatticeTable, T_switch: typing.SupportsFloat | typing.SupportsIndex = 0.145, dT_switch: typing.SupportsFloat | typing.SupportsIndex = 0.02, mu_over_T_max: typing.SupportsFloat | typing.SupportsIndex = 2.5, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, solver: str = 'newton') -> None:
         """
-        T_switch (centre), dT_switch (half-width of the switching window) in GeV.
+        T_switch (centre), dT_switch (half-width of the switching window) in GeV. solver: the order of the iterative solvers (newton: Newton, then GSL hybridsj, then the bracket; gsl: GSL first; newton_only, gsl_only: that solver alone; docs/eos.md).
         """
     def derivatives(self, T: typing.Any, muB: typing.Any = 0.0, muS: typing.Any = 0.0, muQ: typing.Any = 0.0) -> dict[typing.Any, typing.Any]:
         """
@@ -276,6 +276,9 @@ class LatticeEoS:
         ...
     @property
     def mu_over_T_max(self) -> float:
+        ...
+    @property
+    def solver(self) -> str:
         ...
 class EoSLadder:
     """
@@ -649,6 +652,12 @@ class HydroSettings:
     @charges.setter
     def charges(self, arg0: collections.abc.Sequence[str]) -> None:
         ...
+    @property
+    def navier_stokes_bound(self) -> float:
+        ...
+    @navier_stokes_bound.setter
+    def navier_stokes_bound(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class FreezeoutSettings:
     """
     Engine settings of the freezeout section.
@@ -748,7 +757,7 @@ class Simulation:
         """
     def set_sources(self, jets: list[typing.Any], deposits: list[typing.Any] = []) -> None:
         """
-        Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy [GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition jet_velocity|fluid_velocity) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.
+        Source terms before initialise(): jets (dicts: key, tau_form [fm/c], origin (3), direction (2), energy [GeV], dEdl0 [GeV/fm], s0 [1/fm^3], h_jet [fm], T_cut [GeV], slab_width, deposition jet_velocity|fluid_velocity, flow_factor, medium_entropy local|undisturbed) and deposits (dicts: key, tau, position (3), dE [GeV], dp (3) [GeV], dn (3), duration [fm/c], h [fm], slab_width). Empty lists: no source work at all.
         """
     def snapshot(self) -> dict[typing.Any, typing.Any]:
         """
@@ -764,7 +773,7 @@ class Simulation:
         """
     def step_limits(self) -> dict[typing.Any, typing.Any]:
         """
-        What bounds the step now: length [fm] = min(h, tau h_eta); the fastest signal_speed [c], the shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma)) [1/fm] with the particle (input index, -1: none) of each; adaptive_dt [fm/c] and its limiter (cfl, relaxation, deformation, dt_max).
+        What bounds the step now: length [fm] = min(h, tau h_eta); the fastest signal_speed [c], the shortest relaxation_time [fm/c] and the largest deformation_rate max(|theta|, sqrt(sigma:sigma), sqrt(f |du/dtau|/l)) [1/fm] with the particle (input index, -1: none) of each; adaptive_dt [fm/c] and its limiter (cfl, relaxation, deformation, dt_max).
         """
     def timings(self) -> list[tuple[str, float]]:
         """

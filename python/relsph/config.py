@@ -345,7 +345,7 @@ IC_TYPES: dict[str, type[_ICBase]] = {
 
 
 class ShockCapturingConfig(_Section):
-    enabled: bool = Field(True, description="artificial viscosity at shocks (docs/physics.md, section 5.9)")
+    enabled: bool = Field(False, description="artificial viscosity at shocks (docs/physics.md, section 5.9)")
     alpha: float = Field(1.0, gt=0, description="strength of the pair viscosity")
     beta: float = Field(2.0, ge=0, description="signal speed c_s,a + c_s,b + beta |dv.e|")
     switch_threshold: float = Field(
@@ -399,7 +399,7 @@ class TimeConfig(_Section):
         0.2,
         ge=0,
         description="viscous runs, adaptive dt: no particle deforms by more than this in one step, "
-        "dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off",
+        "dt <= factor / max(|theta|, sqrt(sigma:sigma), sqrt(factor |du/dtau|/l)); 0 = off",
     )
 
 
@@ -467,6 +467,11 @@ class DijetSource(_Section):
         False,
         description="multiply dE/dl by u.n = gamma (1 - v.n_hat) of the fluid at the jet (the loss in a "
         "moving medium; fluid swept along with the jet stops absorbing)",
+    )
+    medium_entropy: Literal["local", "undisturbed"] = Field(
+        "local",
+        description="the s (and T) of dE/dl: local = at the jet, its own deposit included (the seed's model); "
+        "undisturbed = ahead of the jet by 2 (h_jet + h), where its deposit cannot be",
     )
 
 
@@ -553,6 +558,11 @@ class EoSConfig(_Section):
     dT_switch: float = Field(0.02, gt=0, description="GeV; lattice: half-width of the switch")
     mu_over_T_max: float = Field(2.5, gt=0, description="lattice: domain of the Taylor series, per charge")
     T_match: float = Field(0.2, gt=0, description="GeV; lattice fallback: matching temperature of the ladder")
+    solver: Literal["newton", "gsl", "newton_only", "gsl_only"] = Field(
+        "newton",
+        description="lattice: order of the root finders of the inversion (newton: Newton, then GSL hybridsj, then "
+        "the bracket; gsl: GSL first; newton_only, gsl_only: that solver alone)",
+    )
     cs2: Optional[float] = Field(
         None, description="constant_cs2 only: speed of sound squared, 0 < cs2 <= 1/3"
     )
@@ -776,6 +786,13 @@ class HydroConfig(_Section):
     shear: ShearConfig = Field(default_factory=ShearConfig)
     bulk: BulkConfig = Field(default_factory=BulkConfig)
     initial: Literal["auto", "zero", "navier_stokes", "analytic"] = "auto"
+    navier_stokes_bound: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="navier_stokes start: pi and Pi scaled down where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P "
+        "exceeds this bound; 0 = unbounded",
+    )
     regulator: RegulatorConfig = Field(default_factory=RegulatorConfig)
 
     @field_validator("charges")

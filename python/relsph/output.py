@@ -74,7 +74,7 @@ class Entry:
 # ----------------------------------------------------------------------------------------------
 # THE table of names and units. The tables in docs/formats.md are generated from it:
 #   python -c "from relsph.output import formats_tables_markdown as f; print(f(), end='')"
-# and tests/test_output.py checks that the file matches.
+# and tests/io/test_output.py checks that the file matches.
 
 #: Per-column units of ``position`` are geometry dependent, see :func:`position_units`.
 POSITION_UNITS_NOTE = "per column: fm for x, y, z; 1 for eta_s (e.g. `fm, fm, 1`)"
@@ -136,6 +136,19 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
         "1",
         "status of the particle's last EoS inversion: 0 ok, 1 not converged, 2 outside the "
         "trusted domain (a physical solution, used), 3 invalid (0 for closed-form uncharged EoS)",
+    ),
+    "eos_rung_changes": Entry(
+        "N",
+        "1",
+        "how often the particle moved down a rung of the EoS ladder so far (eos.type lattice with fallback; "
+        "each change keeps its energy and charges; 0 for every other EoS)",
+    ),
+    "eos_rung_entropy": Entry(
+        "N",
+        "1",
+        "entropy nu Delta S the particle's EoS ladder rung changes added so far (units of the "
+        "conservation table's entropy; negative where the lower rung has less entropy at the same e, n; 0 "
+        "for every other EoS)",
     ),
     "frozen": Entry(
         "N",

@@ -5,7 +5,7 @@ The engine's settings (cpp/include/relsph/settings.hpp) are nested like the YAML
 carry the configuration's names, so ``hydro.shear.eta_over_s`` in a YAML file is
 ``settings.hydro.shear.eta_over_s`` in the engine. This table is the only place that says how a
 configuration becomes engine settings: :func:`make_settings` is a loop over it,
-docs/engine_api.md's settings table is generated from it, and tests/test_schema.py checks it
+docs/engine_api.md's settings table is generated from it, and tests/unit/test_schema.py checks it
 against both sides — every engine field has exactly one row, every key exists in the pydantic
 models (python/relsph/config.py, which own the defaults, types and ranges), every C++ default
 equals the configuration's default, and docs/config.md gives every key the unit stated here.
@@ -92,7 +92,7 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
     EngineField("time.relaxation_factor", "time.relaxation_factor", "",
                 "adaptive dt <= factor x the shortest relaxation time"),
     EngineField("time.deformation_factor", "time.deformation_factor", "",
-                "adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off"),
+                "adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma), sqrt(factor |du/dtau|/l)); 0 = off"),
     EngineField("eos.type", "eos.type", "",
                 "EoS family; the engine builds conformal and constant_cs2 itself, the others are passed as objects"),
     EngineField("eos.c", "eos.c", "", "p = c T^4 at mu = 0"),
@@ -145,6 +145,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
                 "bound on sqrt(pi:pi)/P; 0 = off", null=0.0),
     EngineField("hydro.regulator.max_bulk_inverse_reynolds", "hydro.regulator.max_bulk_inverse_reynolds", "",
                 "bound on |Pi|/P; 0 = off", null=0.0),
+    EngineField("hydro.navier_stokes_bound", "hydro.navier_stokes_bound", "",
+                "navier_stokes start: bound on (|Pi| + sqrt(2/3) sqrt(pi:pi))/P; 0 = unbounded"),
     EngineField("freezeout.criterion", None, "",
                 "off, temperature or energy_density: which of freezeout.temperature / energy_density is set",
                 derive=_freezeout_criterion),

@@ -2,7 +2,7 @@
 /// Engine settings: nested structs that mirror the sections of the YAML configuration, with the
 /// configuration's names (sph.h here is `sph.h` there). The table that maps every field to its
 /// configuration key, unit and meaning is python/relsph/schema.py (docs/engine_api.md is
-/// generated from it); tests/test_schema.py checks that the two agree field for field and that
+/// generated from it); tests/unit/test_schema.py checks that the two agree field for field and that
 /// every default below equals the configuration's default. Units: fm, fm/c, GeV; slopes in
 /// 1/GeV; h_eta dimensionless. Validated by the factory (src/factory.cpp).
 #include <string>
@@ -17,7 +17,7 @@ namespace relsph {
 /// rate D_a = max(0, -div v): zero wherever the flow expands (Bjorken, Gubser). The optional
 /// artificial conductivity diffuses e/sigma between the particles of a compressed pair.
 struct ShockCapturingSettings {
-  bool enabled = true;
+  bool enabled = false;
   double alpha = 1.0;             ///< strength of the pair viscosity
   double beta = 2.0;              ///< v_sig = c_s,a + c_s,b + beta |(v_a - v_b).e_ab|
   double switch_threshold = 0.15;  ///< compression rate (in c_s/h) at which alpha_a = alpha/2; 0 = alpha wherever compressed
@@ -45,7 +45,7 @@ struct TimeSettings {
   double dt_max = 0.1;  ///< [fm/c]
   std::string integrator = "rk2";
   double relaxation_factor = 0.5;   ///< adaptive dt <= factor min(tau_pi, tau_Pi, tau_V)
-  double deformation_factor = 0.2;  ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma)); 0 = off
+  double deformation_factor = 0.2;  ///< adaptive viscous dt <= factor / max(|theta|, sqrt(sigma:sigma), sqrt(factor |du/dtau|/l)); 0 = off
 };
 
 /// The closed-form uncharged EoS (charged families are objects passed to make_simulation).
@@ -104,6 +104,10 @@ struct HydroSettings {
   ShearSettings shear;
   BulkSettings bulk;
   RegulatorSettings regulator;
+  /// Navier-Stokes start (hydro.initial navier_stokes): pi and Pi are scaled down together
+  /// where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P exceeds this bound, i.e. where a principal pressure
+  /// would fall below (1 - bound) P; 0 = unbounded.
+  double navier_stokes_bound = 0.5;
 };
 
 struct FreezeoutSettings {
