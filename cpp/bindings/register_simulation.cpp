@@ -129,6 +129,11 @@ void register_simulation(py::module_& m) {
   // Settings: nested like the YAML sections. The meaning, unit and configuration key of every
   // field are in python/relsph/schema.py (docs/engine_api.md's settings table is generated from it).
   using namespace relsph;
+  py::class_<AdaptiveHSettings>(m, "AdaptiveHSettings", "Engine settings of sph.adaptive_h.")
+      .def(py::init<>())
+      .def_readwrite("enabled", &AdaptiveHSettings::enabled)
+      .def_readwrite("h_min", &AdaptiveHSettings::h_min)
+      .def_readwrite("h_max", &AdaptiveHSettings::h_max);
   py::class_<SPHSettings>(m, "SPHSettings", "Engine settings of the sph section.")
       .def(py::init<>())
       .def_readwrite("h", &SPHSettings::h)
@@ -136,7 +141,8 @@ void register_simulation(py::module_& m) {
       .def_readwrite("skin", &SPHSettings::skin)
       .def_readwrite("gradient_correction", &SPHSettings::gradient_correction)
       .def_readwrite("gradient_deconvolution", &SPHSettings::gradient_deconvolution)
-      .def_readwrite("sort_particles", &SPHSettings::sort_particles);
+      .def_readwrite("sort_particles", &SPHSettings::sort_particles)
+      .def_readwrite("adaptive_h", &SPHSettings::adaptive_h);
   py::class_<TimeSettings>(m, "TimeSettings", "Engine settings of the time section.")
       .def(py::init<>())
       .def_readwrite("dt", &TimeSettings::dt)

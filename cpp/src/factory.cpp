@@ -197,6 +197,13 @@ void check_common(const Settings& s) {
   check_positive("time.dt_max", s.time.dt_max);
   check_positive("time.relaxation_factor", s.time.relaxation_factor);
   if (!(s.sph.skin >= 0.0)) throw Error("sph.skin must be >= 0, got " + format_number(s.sph.skin));
+  if (s.sph.adaptive_h.enabled) {
+    const AdaptiveHSettings& ah = s.sph.adaptive_h;
+    if (!(ah.h_min > 0.0 && ah.h_min <= 1.0))
+      throw Error("sph.adaptive_h.h_min must be in (0, 1], got " + format_number(ah.h_min));
+    if (!(ah.h_max >= 1.0 && std::isfinite(ah.h_max)))
+      throw Error("sph.adaptive_h.h_max must be finite and >= 1, got " + format_number(ah.h_max));
+  }
   if (!(s.time.dt >= 0.0) || !std::isfinite(s.time.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.time.dt));
   if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);
   else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");

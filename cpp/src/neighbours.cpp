@@ -13,7 +13,7 @@
 namespace relsph {
 
 void NeighbourList::build(int D, const double* const* positions, Index n, const double* scale,
-                          SupportShape shape, double support_radius, double skin, bool half) {
+                          SupportShape shape, double support_radius, double skin, bool half, const double* size) {
   if (D < 1 || D > 3) throw Error("neighbour search: dimension must be 1, 2 or 3, got " + std::to_string(D));
   if (n >= (Index(1) << 31)) throw Error("neighbour search: at most 2^31 - 1 particles, got " + std::to_string(n));
   D_ = D;
@@ -22,7 +22,21 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
   for (int k = 0; k < D; ++k) scale_[k] = scale[k];
   const double R = support_radius * (1.0 + skin);
   max_shift_ = 0.5 * support_radius * skin;
+  support_radius_ = support_radius;
   ++builds_;
+  double size_max = 1.0;
+  if (size) {
+    anchor_size_.assign(size, size + n);
+    size_max = 0.0;
+    for (Index i = 0; i < n; ++i) {
+      if (!(size[i] > 0.0) || !std::isfinite(size[i]))
+        throw Error("neighbour search: particle " + std::to_string(i) + " has a smoothing-length factor " +
+                    std::to_string(size[i]) + " (must be finite and > 0)");
+      size_max = std::max(size_max, size[i]);
+    }
+  } else {
+    anchor_size_.clear();
+  }
 
   anchor_.resize(static_cast<std::size_t>(D) * n);
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
@@ -47,7 +61,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
 
   // Cells of side >= R, so every pair inside R lies in adjacent cells. A very sparse set
   // (a far outlier) would make the grid huge: widen the cells until it has O(n) of them.
-  double cell = R;
+  double cell = R * size_max;  // a pair is listed within R (s_a + s_b)/2 <= R max s
   Index dims[3] = {1, 1, 1};
   for (;;) {
     double total = 1.0;
@@ -89,6 +103,11 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
 #pragma omp parallel for if (n > kParallelMin)
   for (Index p = 0; p < n; ++p)
     for (int k = 0; k < D; ++k) sorted_[k * n + p] = anchor_[k * n + cell_particles_[p]];
+  if (size) {
+    sorted_size_.resize(n);
+    for (Index p = 0; p < n; ++p) sorted_size_[p] = size[cell_particles_[p]];
+  }
+  const double* srt_size = size ? sorted_size_.data() : nullptr;
 
   const double R2 = R * R;
   const bool cylinder = shape == SupportShape::Cylinder;
@@ -105,6 +124,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
     Index count = 0;
     double xi[3] = {0, 0, 0};
     for (int k = 0; k < D; ++k) xi[k] = anchor_[k * n + i];
+    const double half_R_i = size ? 0.5 * R * size[i] : 0.0;
     Index ci[3] = {0, 0, 0};
     Index c = particle_cell_[i];
     for (int k = 0; k < D; ++k) {
@@ -121,6 +141,20 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
           double r2[kBlock];
           while (p < end) {
             const int m = static_cast<int>(std::min<Index>(kBlock, end - p));
+            if (srt_size) {
+              // Variable support: the pair's radius R (s_i + s_j)/2; r2 is kept relative to it.
+#pragma omp simd
+              for (int t = 0; t < m; ++t) {
+                const double Rt = half_R_i + 0.5 * R * srt_size[p + t];
+                double s = 0.0;
+                for (int k = 0; k < Dp; ++k) {
+                  const double d = xi[k] - srt[k * n + p + t];
+                  s += d * d;
+                }
+                if (cylinder) s = std::abs(xi[D - 1] - srt[(D - 1) * n + p + t]) >= Rt ? Rt * Rt : s;
+                r2[t] = s < Rt * Rt ? 0.0 : R2;  // the acceptance test below, exact
+              }
+            } else {
 #pragma omp simd
             for (int t = 0; t < m; ++t) {
               double s = 0.0;
@@ -130,6 +164,7 @@ void NeighbourList::build(int D, const double* const* positions, Index n, const 
               }
               if (cylinder) s = std::abs(xi[D - 1] - srt[(D - 1) * n + p + t]) >= R ? R2 : s;
               r2[t] = s;
+            }
             }
             for (int t = 0; t < m; ++t) {
               const Neighbour j = cp[p + t];
@@ -269,9 +304,28 @@ std::vector<std::int32_t> morton_order(int D, const double* const* positions, st
   return order;
 }
 
-bool NeighbourList::needs_rebuild(const double* const* positions) const {
+bool NeighbourList::needs_rebuild(const double* const* positions, const double* size) const {
   if (builds_ == 0) return true;
   const Index n = n_;
+  if ((size != nullptr) != !anchor_size_.empty()) return true;
+  if (size) {
+    // |d_a| + R |s_a - s_a0|/2 < R skin s_a0/2 for every a bounds what a pair (a, b) can have
+    // closed in on its support, |d_a| + |d_b| + R |s_ab - s_ab0|, by R skin s_ab0.
+    const double* s0 = anchor_size_.data();
+    const double half_R = 0.5 * support_radius_;
+    int moved = 0;
+#pragma omp parallel for reduction(| : moved) if (n > kParallelMin)
+    for (Index i = 0; i < n; ++i) {
+      double d2 = 0.0;
+      for (int k = 0; k < D_; ++k) {
+        const double d = positions[k][i] / scale_[k] - anchor_[k * n + i];
+        d2 += d * d;
+      }
+      const double reach = std::sqrt(d2) + half_R * std::abs(size[i] - s0[i]);
+      if (!(reach < max_shift_ * s0[i])) moved |= 1;
+    }
+    return moved != 0;
+  }
   const double limit2 = max_shift_ * max_shift_;
   int moved = 0;
 #pragma omp parallel for reduction(| : moved) if (n > kParallelMin)

@@ -75,6 +75,9 @@ class Simulation final : public SimulationBase {
         if (c == kChargeNames[X]) charge_on_[X] = true;
     diffusion_ = Charged && settings.hydro.diffusion.on();
     skip_dead_ = settings.freezeout.skip_dead && criterion_.enabled();
+    adaptive_ = settings.sph.adaptive_h.enabled;
+    s_lo_ = settings.sph.adaptive_h.h_min;
+    s_hi_ = settings.sph.adaptive_h.h_max;
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
     diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
@@ -108,7 +111,8 @@ class Simulation final : public SimulationBase {
                         kChargeNames[X] + " = " + format_number(c) + " but charge " + kChargeNames[X] +
                         " is not evolved (hydro.charges)");
         }
-    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_);
+    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_,
+                      adaptive_);
     if constexpr (Viscous) {  // relaxation times only of the stresses evolved (cfl_step, snapshots)
       if (!shear_on_) std::vector<double>().swap(particles_.tau_pi);
       if (!bulk_on_) std::vector<double>().swap(particles_.tau_Pi);
@@ -134,8 +138,11 @@ class Simulation final : public SimulationBase {
       // nu_a = J gamma dV: the reference density sigma is then ~1 in the rest frame.
       particles_.weight[a] = Geo::jacobian(tau_) * std::sqrt(1.0 + u2) * cell_volume[a];
     }
+    // sph.adaptive_h: every particle starts with the configured smoothing lengths (s_a = 1).
+    if (adaptive_) std::fill(L.smoothing(y), L.smoothing(y) + n, 1.0);
     particle_id_.clear();
     if (settings_.sph.sort_particles) sort_along_curve(y);
+    if (adaptive_) update_smoothing(y);
     rebuild_neighbours(y);
     density_pass(y, tau_, integrator_.scratch(particles_.state.size()));
     double* S = L.specific_entropy(y);
@@ -599,6 +606,7 @@ class Simulation final : public SimulationBase {
     add("pair_factors.pair_factors", pair_factors_);
     add("sources.dP", source_dP_);
     add("sources.dN", source_dN_);
+    add("particles.smoothing", smoothing_);
     return m;
   }
   std::vector<Index> particle_id() const override {
@@ -616,6 +624,7 @@ class Simulation final : public SimulationBase {
     if (ceos_) names.push_back("chemical_potential");
     if (Viscous) names.insert(names.end(), {"bulk_pressure", "shear_evolved", "velocity_gradient"});
     if (Viscous && settings_.sph.gradient_correction) names.push_back("relaxation_velocity_gradient");
+    if (adaptive_) names.push_back("smoothing_factor");
     return names;
   }
 
@@ -632,6 +641,8 @@ class Simulation final : public SimulationBase {
     if (ceos_ && name == "chemical_potential") return {particles_.chemical_potential.data(), n, 3, n};
     if (Viscous && name == "bulk_pressure") return {L.bulk(y), n, 1, n};
     if (Viscous && name == "shear_evolved") return {L.shear(y, 0), n, kShear, n};
+    // sph.adaptive_h: s_a = h_a/h (and h_eta,a/h_eta) of the state, before the [h_min, h_max] bounds
+    if (adaptive_ && name == "smoothing_factor") return {L.smoothing(y), n, 1, n};
     // Velocity gradients of the last evaluation, component i D + j = d_j of component i (spatial
     // coordinate axes, the eta column divided by tau, the eta component as tau u^eta): the
     // difference form of v = u_hat/gamma (entropy production; particle_state turns it into
@@ -703,8 +714,39 @@ class Simulation final : public SimulationBase {
     const double* pos[3];
     positions_of(y, pos);
     const SupportShape shape = kEta == 2 ? SupportShape::Cylinder : SupportShape::Sphere;
-    neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.sph.skin, /*half=*/true);
+    neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.sph.skin, /*half=*/true,
+                      adaptive_ ? smoothing_.data() : nullptr);
     update_skip_rows();
+  }
+
+  /// sph.adaptive_h: the smoothing factors of the state y, s_a held in [h_min, h_max] (the
+  /// integrator's stages may step a little past a bound; the rate stops at it, smoothing_rates).
+  void update_smoothing(const double* y) {
+    const Index n = particles_.size();
+    const double* sy = particles_.layout.smoothing(y);
+    smoothing_.resize(n);
+    for (Index a = 0; a < n; ++a) smoothing_[a] = std::min(std::max(sy[a], s_lo_), s_hi_);
+  }
+
+  /// sph.adaptive_h: d s_a/dtau = -(s_a/D) (d sigma*_a/dtau)|_h/sigma*_a (smoothing_change, from
+  /// this evaluation's density pass), so that h_a^D follows the coordinate volume nu_a/sigma*_a and
+  /// the number of neighbours inside the support stays as at tau0 (Springel & Hernquist 2002,
+  /// eq. 5, with the continuity equation for its derivative); zero for dead particles. A uniform
+  /// state has d sigma* = 0, so s stays exactly 1 there.
+  void smoothing_rates(double* dydt) const {
+    double* rate = particles_.layout.smoothing(dydt);
+    std::copy(smoothing_rate_.begin(), smoothing_rate_.end(), rate);
+  }
+
+  /// grad_a W_ab of the pair (a, b) at separation dx: with sph.adaptive_h at the pair's
+  /// s_ab = (s_a + s_b)/2 (the same bits as kernel_block).
+  void pair_gradient(Index a, Index b, const double* dx, double* grad) const {
+    if (adaptive_) kernel_.gradient_at_scaled(dx, 0.5 * (smoothing_[a] + smoothing_[b]), grad);
+    else kernel_.gradient_at(dx, grad);
+  }
+  /// W(0) of particle a.
+  double self_weight(Index a) const {
+    return adaptive_ ? kernel_.self_value_scaled(smoothing_[a]) : kernel_.self_value();
   }
 
   /// A symmetric pair pass over the half list: body(lo, hi, acc) visits the rows a in [lo, hi)
@@ -732,11 +774,18 @@ class Simulation final : public SimulationBase {
   };
   /// The kernel of the pairs (a, neighbours[0..m)) into block; every pass computes the same
   /// values for a pair, bit for bit (the same operations on the same dx).
+  /// sa: the row particle's smoothing factor (sph.adaptive_h; the pair's is (s_a + s_b)/2).
   void kernel_block(const double* const* pos, const double* xa, const NeighbourList::Neighbour* neighbours, int m,
-                    PairBlock& block) const {
+                    PairBlock& block, double sa = 1.0) const {
     for (int t = 0; t < m; ++t) {
       const Index b = neighbours[t];
       for (int k = 0; k < D; ++k) block.dx[k][t] = xa[k] - pos[k][b];
+    }
+    if (adaptive_) {
+      double sab[kPairBlock];
+      for (int t = 0; t < m; ++t) sab[t] = 0.5 * (sa + smoothing_[neighbours[t]]);
+      kernel_.factors_block_scaled(m, block.dx, sab, block.W, block.g);
+      return;
     }
     kernel_.factors_block(m, block.dx, block.W, block.g);
   }
@@ -765,7 +814,8 @@ class Simulation final : public SimulationBase {
     } else {
       const double* pos[3];
       positions_of(y, pos);
-      if (neighbours_.needs_rebuild(pos)) rebuild_neighbours(y);
+      if (adaptive_) update_smoothing(y);
+      if (neighbours_.needs_rebuild(pos, adaptive_ ? smoothing_.data() : nullptr)) rebuild_neighbours(y);
       density_pass(y, tau_, integrator_.scratch(particles_.state.size()));
       thermo_pass(y, tau_);
     }
@@ -850,8 +900,9 @@ class Simulation final : public SimulationBase {
       double* as = acc[0];
       double* ads = acc[1];
       for (Index a = lo; a < hi; ++a) {
+        const double w0a = adaptive_ ? kernel_.self_value_scaled(smoothing_[a]) : w0;
         if (skip && skip[a]) {
-          as[a] += nu[a] * w0;  // a dead particle's sums are not read; this keeps sigma* > 0
+          as[a] += nu[a] * w0a;  // a dead particle's sums are not read; this keeps sigma* > 0
           continue;
         }
         double xa[D], va[D], ua[D];
@@ -863,14 +914,14 @@ class Simulation final : public SimulationBase {
         const double nua = nu[a];
         double va_hat[D];  // tetrad velocity u_hat/gamma (viscous gradients)
         for (int k = 0; k < D; ++k) va_hat[k] = ua[k] / gamma[a];
-        double sum = nua * w0, dsum = 0.0, lsum = 0.0;
+        double sum = nua * w0a, dsum = 0.0, lsum = 0.0;
         double du[D][D] = {};  // sum nu_b (v_b - v_a)^i grad_j W, row a (v = u_hat/gamma)
         double dl[D][D] = {};  // sum nu_b (x_b - x_a)^i grad_j W, row a (gradient correction)
         double da[D][D] = {};  // sum nu_b (u_b - u_a)^i grad_j W, row a (gradient correction)
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
           const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
-          kernel_block(pos, xa, idx.data() + p0, m, block);
+          kernel_block(pos, xa, idx.data() + p0, m, block, adaptive_ ? smoothing_[a] : 1.0);
           if constexpr (!Viscous)
             for (int t = 0; t < m; ++t)
               for (int f = 0; f < Kernel::gradient_factors; ++f)
@@ -939,6 +990,7 @@ class Simulation final : public SimulationBase {
         }
       }
     });
+    if (adaptive_) smoothing_change(y, pos, skip);
     if constexpr (Viscous) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
@@ -968,6 +1020,69 @@ class Simulation final : public SimulationBase {
           for (int j = 0; j < D; ++j) vgrad[(i * D + j) * n + a] *= inv_sum * (j == kEta ? inv_tau : 1.0);
       }
       if (deconvolve) deconvolve_gradient(pos, lgrad, skip);
+    }
+  }
+
+  /// sph.adaptive_h, after the density pass's sums: the rates of the smoothing factors,
+  /// d s_a/dtau = -(s_a/D) (d sigma*_a/dtau)|_h / sigma*_a from the pair sum at fixed h (the flow's
+  /// volume change), and the change of h added to d sigma*/dtau, which then is the total
+  /// derivative of sigma*_a = sum_b nu_b W(x_ab; s_ab): + sum_b nu_b (dW_ab/ds_ab) (s'_a + s'_b)/2 with
+  /// dW/ds = -(D W + dx . grad_a W)/s (W(dx; s) = W(dx/s; 1)/s^D). The thermodynamics (from the
+  /// summed sigma*) and the rates of the equations of motion (from d sigma*/dtau) then describe the
+  /// same sigma*; an extra symmetric pass over the half list, only with adaptive h.
+  void smoothing_change(const double* y, const double* const* pos, const std::uint8_t* skip) {
+    const Index n = particles_.size();
+    const double* sy = particles_.layout.smoothing(y);
+    const double* sig = particles_.sigma_star.data();
+    double* dsig = particles_.dsigma_star.data();
+    const double* nu = particles_.weight.data();
+    smoothing_rate_.resize(n);
+    double* rate = smoothing_rate_.data();
+    for (Index a = 0; a < n; ++a) {
+      double r = -sy[a] * dsig[a] / (D * sig[a]);
+      if ((sy[a] >= s_hi_ && r > 0.0) || (sy[a] <= s_lo_ && r < 0.0)) r = 0.0;
+      rate[a] = is_dead(a) ? 0.0 : r;
+    }
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
+    smoothing_sum_.resize(n);
+    double* out[1] = {smoothing_sum_.data()};
+    symmetric_pass(1, out, [&](Index lo, Index hi, double* const* acc) {
+      for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) continue;
+        double xa[D];
+        for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
+        const double sa = smoothing_[a], ra = rate[a], nua = nu[a];
+        double sum = 0.0;
+        PairBlock block;
+        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
+          const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
+          kernel_block(pos, xa, idx.data() + p0, m, block, sa);
+          for (int t = 0; t < m; ++t) {
+            const double W = block.W[t];
+            if (W == 0.0) continue;
+            const Index b = idx[p0 + t];
+            double dx[D], grad[D];
+            block.gradient(t, dx, grad);
+            double r_grad = 0.0;
+            for (int k = 0; k < D; ++k) r_grad += dx[k] * grad[k];
+            const double sab = 0.5 * (sa + smoothing_[b]);
+            // unclamped factors move the kernel only inside the bounds
+            const double rab = 0.5 * ((sy[a] == sa ? ra : 0.0) + (sy[b] == smoothing_[b] ? rate[b] : 0.0));
+            const double dW = -(D * W + r_grad) / sab * rab;
+            sum += nu[b] * dW;
+            acc[0][b] += nua * dW;
+          }
+        }
+        acc[0][a] += sum;
+      }
+    });
+    // the self term W(0; s_a h) changes too: d/ds [s^-D W(0)] = -D W(0; s)/s
+    for (Index a = 0; a < n; ++a) {
+      if (skip && skip[a]) continue;
+      const double self = -D * nu[a] * kernel_.self_value_scaled(smoothing_[a]) / smoothing_[a] *
+                          (sy[a] == smoothing_[a] ? rate[a] : 0.0);
+      dsig[a] += smoothing_sum_[a] + self;
     }
   }
 
@@ -1003,7 +1118,7 @@ class Simulation final : public SimulationBase {
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
           const int count = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
-          kernel_block(pos, xa, idx.data() + p0, count, block);
+          kernel_block(pos, xa, idx.data() + p0, count, block, adaptive_ ? smoothing_[a] : 1.0);
           for (int t = 0; t < count; ++t) {
             const double W = block.W[t];
             if (W == 0.0) continue;
@@ -1033,7 +1148,8 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a) {
       if (skip && skip[a]) continue;
       double m1 = 0.0;
-      for (int k = 0; k < D; ++k) m1 = std::max(m1, std::fabs(out[F + 1 + k][a]) * inv_h[k]);
+      const double inv_s = adaptive_ ? 1.0 / smoothing_[a] : 1.0;  // the first moment over the particle's h
+      for (int k = 0; k < D; ++k) m1 = std::max(m1, std::fabs(out[F + 1 + k][a]) * inv_h[k] * inv_s);
       double r2 = 0.0, g2 = 0.0;
       for (int m = 0; m < F; ++m) {
         const double r = out[m][a], g = G[static_cast<std::size_t>(m) * n + a];
@@ -1234,7 +1350,8 @@ class Simulation final : public SimulationBase {
     {
       const double* pos[3];
       positions_of(y, pos);
-      if (neighbours_.needs_rebuild(pos)) rebuild_neighbours(y);
+      if (adaptive_) update_smoothing(y);
+      if (neighbours_.needs_rebuild(pos, adaptive_ ? smoothing_.data() : nullptr)) rebuild_neighbours(y);
     }
     const double t1 = omp_get_wtime();
     density_pass(y, tau, dydt);
@@ -1253,6 +1370,7 @@ class Simulation final : public SimulationBase {
     else ideal_update(tau, y, dydt);
     if constexpr (Charged)
       if (diffusion_) diffusion_relaxation(tau, y, dydt);  // needs this stage's D u, D s, D n
+    if (adaptive_) smoothing_rates(dydt);
     timings_[0] += t1 - t0;
     timings_[1] += t2 - t1;
     timings_[2] += t3 - t2;
@@ -1447,6 +1565,7 @@ class Simulation final : public SimulationBase {
     if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(in.n)) in.frozen = frozen_.data();
     in.h = settings_.sph.h;
     in.h_eta = settings_.sph.h_eta;
+    if (adaptive_ && smoothing_.size() == static_cast<std::size_t>(in.n)) in.smoothing = smoothing_.data();
     return in;
   }
 
@@ -1568,7 +1687,7 @@ class Simulation final : public SimulationBase {
             const Index b = idx[p];
             double dx[D], grad[D];
             for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-            kernel_.gradient_at(dx, grad);
+            pair_gradient(a, b, dx, grad);
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
               const double d = mu[X * n + b] / T[b] - alpha_a[X];
@@ -1609,7 +1728,7 @@ class Simulation final : public SimulationBase {
             const Index b = idx[p];
             double dx[D], grad[D];
             for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-            kernel_.gradient_at(dx, grad);
+            pair_gradient(a, b, dx, grad);
             if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
@@ -1862,7 +1981,7 @@ class Simulation final : public SimulationBase {
         PairBlock block;
         for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
           const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
-          kernel_block(pos, xa, idx.data() + p0, m, block);
+          kernel_block(pos, xa, idx.data() + p0, m, block, adaptive_ ? smoothing_[a] : 1.0);
           for (int t = 0; t < m; ++t) {
             const Index b = idx[p0 + t];
             double dx[D], grad[D];
@@ -2285,7 +2404,8 @@ class Simulation final : public SimulationBase {
       // not resolved fluid (a lone particle feels no pressure gradient and keeps its own
       // kernel's density, cooling only as tau^(-1/3)). It is frozen out where it is; v-USPhydro
       // and CCAKE do the same with particles that have no neighbour left.
-      const bool isolated = have_live ? live_weight_[a] < P.weight[a] * w0 : P.sigma_star[a] <= P.weight[a] * w0;
+      const double w0a = adaptive_ ? self_weight(a) : w0;  // the particle's own W(0; h_a)
+      const bool isolated = have_live ? live_weight_[a] < P.weight[a] * w0a : P.sigma_star[a] <= P.weight[a] * w0a;
       if (now[0] > Xf && !isolated) {
         store_record(a, now);
         continue;
@@ -2317,7 +2437,7 @@ class Simulation final : public SimulationBase {
         if (!wanted[a] && !wanted[b]) continue;
         double dx[D], g[D];
         for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-        kernel_.gradient_at(dx, g);
+        pair_gradient(a, b, dx, g);
         const double dX = Xc[b] - Xc[a];
         if (wanted[a])
           for (int k = 0; k < D; ++k) gradX[k * n + a] += P.weight[b] * dX * g[k];
@@ -2427,13 +2547,16 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
-    double smax = 0.0, relax = std::numeric_limits<double>::infinity(), strain = 0.0;
+    double smax = 0.0, relax = std::numeric_limits<double>::infinity(), strain = 0.0, smin = 1.0;
     const auto& P = particles_;
     const bool shear = shear_on_, bulk = bulk_on_;
-#pragma omp parallel for reduction(max : smax, strain) reduction(min : relax) if (n > kParallelMin)
+    const bool adaptive = adaptive_ && smoothing_.size() == static_cast<std::size_t>(n);
+    if (adaptive) smin = std::numeric_limits<double>::infinity();
+#pragma omp parallel for reduction(max : smax, strain) reduction(min : relax, smin) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
       smax = std::max(smax, signal_speed_of(y, L, a));
+      if (adaptive) smin = std::min(smin, smoothing_[a]);
       if constexpr (Viscous) {
         if (shear) relax = std::min(relax, P.tau_pi[a]);
         if (bulk) relax = std::min(relax, P.tau_Pi[a]);
@@ -2447,6 +2570,8 @@ class Simulation final : public SimulationBase {
     StepLimits lim;
     lim.length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) lim.length = std::min(lim.length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
+    // sph.adaptive_h: the shortest smoothing length of an evolved particle (every one dead: h)
+    if (adaptive && std::isfinite(smin)) lim.length *= smin;
     lim.signal_speed = smax;
     lim.relaxation_time = relax;
     lim.deformation_rate = strain;
@@ -2474,6 +2599,7 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) a2 += particles_.acceleration[k * n + a] * particles_.acceleration[k * n + a];
     double length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) length = std::min(length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
+    if (adaptive_ && smoothing_.size() == static_cast<std::size_t>(n)) length *= smoothing_[a];  // the particle's own
     const double built = std::sqrt(settings_.time.deformation_factor * std::sqrt(a2) / length);
     return std::max(plain, built);
   }
@@ -2725,6 +2851,10 @@ class Simulation final : public SimulationBase {
     // copies (eos_step_start_, eos_first_*) are rebuilt at the start of every step.
     a.io(eos_s_previous_), a.io(eos_entropy_shift_), a.io(eos_rung_changes_), a.io(eos_rung_entropy_);
     a.io(eos_move_down_), a.io(eos_pass_), a.io(eos_late_);
+    a.io(smoothing_), a.io(smoothing_rate_);
+    if (Archive::reading && particles_.layout.adaptive_h != adaptive_)
+      throw Error(std::string("checkpoint: the saved state was run with sph.adaptive_h.enabled ") +
+                  (particles_.layout.adaptive_h ? "true" : "false") + ", this run has " + (adaptive_ ? "true" : "false"));
   }
 
   Settings settings_;
@@ -2762,6 +2892,11 @@ class Simulation final : public SimulationBase {
   NeighbourList neighbours_;
   ParticleSet particles_;
   double scale_[3] = {1, 1, 1};
+  bool adaptive_ = false;             ///< sph.adaptive_h.enabled
+  double s_lo_ = 0.5, s_hi_ = 4.0;    ///< sph.adaptive_h.h_min, h_max
+  std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
+  std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
+  std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change
   int axes_[D];
   double timings_[5] = {0, 0, 0, 0, 0};  ///< wall seconds: neighbours, density, EoS, gradients, update
   double tau_;

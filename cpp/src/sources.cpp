@@ -328,7 +328,17 @@ std::array<double, 3> SourceSet::probe_impl(double tau, const double* xs, double
       z += w;
       if (interp) {
         double W, gfac[2];
-        if (fluid.factors(d, W, gfac)) {
+        bool inside;
+        if (in.smoothing) {  // the particle's own kernel W(x_s - x_a; h_a)
+          double db[D][1], Wb[1], gb[KernelEvaluator<D, Coords>::gradient_factors][1];
+          for (int k = 0; k < D; ++k) db[k][0] = d[k];
+          fluid.template factors_block_scaled<1>(1, db, in.smoothing + a, Wb, gb);
+          W = Wb[0];
+          inside = W > 0.0;
+        } else {
+          inside = fluid.factors(d, W, gfac);
+        }
+        if (inside) {
           ss += V * in.entropy_density[a] * W;
           tt += V * in.temperature[a] * W;
         }

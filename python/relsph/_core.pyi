@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BulkCoefficientSettings', 'BulkSettings', 'CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'DiffusionSettings', 'EngineError', 'EoSLadder', 'EoSSettings', 'FreezeoutSettings', 'HBARC', 'HydroSettings', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'RegulatorSettings', 'SPHSettings', 'Settings', 'ShearCoefficientSettings', 'ShearSettings', 'Simulation', 'TanhConformalEoS', 'TimeSettings', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
+__all__: list[str] = ['AdaptiveHSettings', 'BulkCoefficientSettings', 'BulkSettings', 'CAUSALITY_CLASSES', 'ChargedConformalEoS', 'ConformalDiagonalEoS', 'ConformalEoS', 'DiffusionSettings', 'EngineError', 'EoSLadder', 'EoSSettings', 'FreezeoutSettings', 'HBARC', 'HydroSettings', 'InversionStatus', 'LatticeEoS', 'LatticeTable', 'RegulatorSettings', 'SPHSettings', 'Settings', 'ShearCoefficientSettings', 'ShearSettings', 'Simulation', 'TanhConformalEoS', 'TimeSettings', 'causality_report', 'classify_causality', 'eta_over_s', 'integrate_ode', 'kernel_gradient', 'kernel_value', 'neighbour_list', 'read_deposit_file', 'sample_transverse_angles', 'shear_eigenvalues', 'zeta_over_s']
 class EngineError(RuntimeError):
     pass
 class ConformalEoS:
@@ -322,10 +322,30 @@ class EoSLadder:
     @property
     def tanh_conformal(self) -> TanhConformalEoS:
         ...
+class AdaptiveHSettings:
+    """
+    Engine settings of sph.adaptive_h.
+    """
+    enabled: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def h_max(self) -> float:
+        ...
+    @h_max.setter
+    def h_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def h_min(self) -> float:
+        ...
+    @h_min.setter
+    def h_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class SPHSettings:
     """
     Engine settings of the sph section.
     """
+    adaptive_h: AdaptiveHSettings
     gradient_correction: bool
     gradient_deconvolution: bool
     sort_particles: bool

@@ -343,6 +343,18 @@ IC_TYPES: dict[str, type[_ICBase]] = {
 # --------------------------------------------------------------------------- other sections
 
 
+class AdaptiveHConfig(_Section):
+    """Per-particle smoothing lengths that follow each particle's volume (docs/physics.md §5.1)."""
+
+    enabled: bool = Field(
+        False,
+        description="h_a = s_a h, h_eta_a = s_a h_eta with s_a = 1 at tau0 and s_a^D following the particle's "
+        "coordinate volume nu/sigma* (constant neighbour number); pairs use (h_a + h_b)/2",
+    )
+    h_min: float = Field(0.5, gt=0, le=1, description="lower bound of h_a/h")
+    h_max: float = Field(4.0, ge=1, description="upper bound of h_a/h")
+
+
 class SPHConfig(_Section):
     h: Optional[float] = Field(None, gt=0, description="fm; null -> 2 * spacing")
     h_eta: Optional[float] = Field(None, gt=0, description="null -> 2 * spacing_eta")
@@ -362,6 +374,8 @@ class SPHConfig(_Section):
         description="with gradient_correction: one van Cittert deconvolution step that removes the "
         "O(h^2) smoothing error of the corrected gradient (docs/validation.md)",
     )
+
+    adaptive_h: AdaptiveHConfig = Field(default_factory=AdaptiveHConfig)
 
     @model_validator(mode="after")
     def _deconvolution_needs_correction(self) -> "SPHConfig":

@@ -76,6 +76,10 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
     EngineField("sph.gradient_deconvolution", "sph.gradient_deconvolution", "",
                 "one van Cittert step on the corrected gradients"),
     EngineField("sph.sort_particles", "sph.sort_particles", "", "Morton order of the engine's storage"),
+    EngineField("sph.adaptive_h.enabled", "sph.adaptive_h.enabled", "",
+                "per-particle smoothing lengths following each particle's volume"),
+    EngineField("sph.adaptive_h.h_min", "sph.adaptive_h.h_min", "", "lower bound of h_a/h"),
+    EngineField("sph.adaptive_h.h_max", "sph.adaptive_h.h_max", "", "upper bound of h_a/h"),
     EngineField("time.dt", "time.dt", "fm/c", "fixed time step; 0 = adaptive", null=0.0),
     EngineField("time.cfl", "time.cfl", "", "adaptive dt = cfl min(h, tau h_eta) / max signal speed"),
     EngineField("time.dt_max", "time.dt_max", "fm/c", "cap on the adaptive step"),
@@ -153,7 +157,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
 
 #: The engine's settings classes and the section (engine path prefix) each holds.
 SETTINGS_CLASSES: dict[str, str] = {
-    "Settings": "", "SPHSettings": "sph.", "TimeSettings": "time.", "EoSSettings": "eos.",
+    "Settings": "", "SPHSettings": "sph.", "AdaptiveHSettings": "sph.adaptive_h.", "TimeSettings": "time.",
+    "EoSSettings": "eos.",
     "HydroSettings": "hydro.", "DiffusionSettings": "hydro.diffusion.", "ShearSettings": "hydro.shear.",
     "ShearCoefficientSettings": "hydro.shear.coefficients.", "BulkSettings": "hydro.bulk.",
     "BulkCoefficientSettings": "hydro.bulk.coefficients.", "RegulatorSettings": "hydro.regulator.",

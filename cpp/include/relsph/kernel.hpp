@@ -121,6 +121,50 @@ class KernelEvaluator {
     }
   }
 
+  /// factors_block() with every smoothing length of pair t multiplied by s[t] (sph.adaptive_h,
+  /// s = (s_a + s_b)/2, symmetric in a, b): W(dx; s h) = W(dx/s; h)/s^D, the same shape on every
+  /// axis. s = 1 gives the bits of factors_block() (1/1 = 1 and x * 1 = x exactly).
+  template <int Block>
+  void factors_block_scaled(int m, const double (&dx)[D][Block], const double* s, double (&W)[Block],
+                            double (&g)[gradient_factors][Block]) const {
+    if constexpr (factorised) {
+      const double inv = inv_h_, inv_eta = inv_h_eta_, norm_perp = norm_perp_, norm_eta = norm_eta_;
+#pragma omp simd
+      for (int t = 0; t < m; ++t) {
+        const double r = 1.0 / s[t];
+        factorised_terms(dx[0][t] * dx[0][t] + dx[1][t] * dx[1][t], dx[2][t], inv * r, inv_eta * r,
+                         norm_perp * (r * r), norm_eta * r, W[t], g[0][t], g[1][t]);
+      }
+    } else {
+      const double inv = eta_only ? inv_h_eta_ : inv_h_, norm = norm_;
+#pragma omp simd
+      for (int t = 0; t < m; ++t) {
+        const double r = 1.0 / s[t];
+        double r2 = 0.0;
+        for (int k = 0; k < D; ++k) r2 += dx[k][t] * dx[k][t];
+        isotropic_terms(r2, inv * r, norm * power_of(r), W[t], g[0][t]);
+      }
+    }
+  }
+
+  /// gradient_at() with the pair's smoothing lengths multiplied by s (factors_block_scaled,
+  /// bit for bit).
+  void gradient_at_scaled(const double* dx, double s, double* grad) const {
+    double dxb[D][1], W[1], g[gradient_factors][1];
+    for (int k = 0; k < D; ++k) dxb[k][0] = dx[k];
+    factors_block_scaled<1>(1, dxb, &s, W, g);
+    double gt[gradient_factors];
+    for (int f = 0; f < gradient_factors; ++f) gt[f] = g[f][0];
+    gradient(dx, gt, grad);
+  }
+
+  /// W(0) of a particle whose smoothing lengths are s times the configured ones.
+  double self_value_scaled(double s) const {
+    const double r = 1.0 / s;
+    if constexpr (factorised) return norm_perp_ * (r * r) * Def::f(0.0) * (norm_eta_ * r) * Def::f(0.0);
+    return norm_ * power_of(r) * Def::f(0.0);
+  }
+
   /// grad_a W_ab from the separation and the pair's gradient factors.
   template <class Real>
   static void gradient(const double* dx, const Real* g, double* grad) {
@@ -183,6 +227,12 @@ class KernelEvaluator {
   }
 
  private:
+  /// r^D (the kernel's dimension: (1+1)D Milne 1, factorised (3+1)D 3).
+  static double power_of(double r) {
+    if constexpr (D == 1) return r;
+    if constexpr (D == 2) return r * r;
+    return r * r * r;
+  }
   double inv_h_, inv_h_eta_;
   double norm_ = 0.0, norm_perp_ = 0.0, norm_eta_ = 0.0;
 };

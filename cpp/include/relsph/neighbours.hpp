@@ -32,11 +32,16 @@ class NeighbourList {
   /// positions: D arrays of n coordinates each (structure of arrays); scale[k] = smoothing
   /// length of axis k; shape Cylinder means axes 0..D-2 form the transverse disc and axis D-1
   /// is separate.
+  /// size (optional, n values > 0): per-particle factors s_a of the support (sph.adaptive_h); a
+  /// pair is then listed within R_list (s_a + s_b)/2 (the pair's symmetrised smoothing length,
+  /// Hernquist & Katz 1989), in cells sized for the largest s_a.
   void build(int D, const double* const* positions, Index n, const double* scale, SupportShape shape,
-             double support_radius, double skin, bool half = false);
+             double support_radius, double skin, bool half = false, const double* size = nullptr);
 
-  /// True when a particle has moved far enough that the list may miss a pair.
-  bool needs_rebuild(const double* const* positions) const;
+  /// True when a particle has moved far enough that the list may miss a pair. With sizes: when
+  /// some particle's scaled displacement plus R |s_a - s_a(build)|/2 has reached R skin s_a(build)/2
+  /// (the sum over a pair then bounds how far it can have closed in on its support).
+  bool needs_rebuild(const double* const* positions, const double* size = nullptr) const;
 
   const std::vector<Index>& offsets() const { return offsets_; }
   const std::vector<Neighbour>& indices() const { return indices_; }
@@ -54,6 +59,7 @@ class NeighbourList {
   void serialize(Archive& a) {
     a.io(D_), a.io(half_), a.io(n_), a.io(scale_), a.io(max_shift_), a.io(anchor_), a.io(offsets_), a.io(indices_);
     a.io(cell_start_), a.io(cell_fill_), a.io(cell_particles_), a.io(particle_cell_), a.io(builds_);
+    a.io(support_radius_), a.io(anchor_size_);
   }
 
  private:
@@ -63,6 +69,9 @@ class NeighbourList {
   double scale_[3] = {1, 1, 1};
   double max_shift_ = 0.0;       ///< allowed scaled displacement before a rebuild
   std::vector<double> anchor_;   ///< scaled positions at the last build (D * n)
+  double support_radius_ = 0.0;  ///< R of the last build
+  std::vector<double> anchor_size_;  ///< the sizes s_a at the last build (empty: none given)
+  std::vector<double> sorted_size_;  ///< the same, in cell order (scratch of build())
   std::vector<std::vector<Neighbour>> thread_buffers_;  ///< reused between builds
   std::vector<std::vector<Neighbour>> row_buffers_;     ///< per thread: one particle's candidates
   std::vector<double> sorted_;   ///< the same, in cell order (scratch of build())

@@ -4,7 +4,7 @@
 /// Primary fields (advanced by the integrator) live in one flat state vector, field after
 /// field, each field one contiguous array of n values (a D-vector field is D such arrays):
 ///     [ position (D n) | u_hat (D n) | specific_entropy (n) | [specific charges (3 n)]
-///       | [bulk (n) | shear (5 n)] | globals ]
+///       | [bulk (n) | shear (5 n)] | [smoothing factor (n)] | globals ]
 /// so that the integrator sees a single vector and NumPy can view any field without a copy.
 /// Constant fields (the SPH weight nu) and derived fields (recomputed from the state by every
 /// evaluation of the equations of motion) are separate arrays of n values.
@@ -36,12 +36,13 @@ struct StateLayout {
   bool charged = false;
   int source_globals = 0;  ///< global slots of the source terms (sources.hpp), after kNumGlobals
   bool diffusion = false;  ///< charged runs: the diffusion currents V_X (D tetrad components each)
+  bool adaptive_h = false;  ///< sph.adaptive_h: the smoothing-length factor s_a = h_a/h (n), last field
   static constexpr int kShearComponents = 5;
   static constexpr int kCharges = 3;
 
   /// Specific charges and (diffusion) the currents: [N_B, N_S, N_Q, V_B^1..D, V_S^1..D, V_Q^1..D]
   int charge_fields() const { return charged ? kCharges * (diffusion ? 1 + D : 1) : 0; }
-  int fields() const { return 2 * D + 1 + charge_fields() + (viscous ? 1 + kShearComponents : 0); }
+  int fields() const { return 2 * D + 1 + charge_fields() + (viscous ? 1 + kShearComponents : 0) + (adaptive_h ? 1 : 0); }
   std::size_t size() const { return static_cast<std::size_t>(fields() * n + kNumGlobals + source_globals); }
   double* position(double* y, int k) const { return y + k * n; }
   const double* position(const double* y, int k) const { return y + k * n; }
@@ -60,6 +61,9 @@ struct StateLayout {
   const double* bulk(const double* y) const { return y + (2 * D + 1 + charge_fields()) * n; }
   double* shear(double* y, int q) const { return y + (2 * D + 2 + charge_fields() + q) * n; }
   const double* shear(const double* y, int q) const { return y + (2 * D + 2 + charge_fields() + q) * n; }
+  /// sph.adaptive_h: s_a = h_a/h, after every other per-particle field.
+  double* smoothing(double* y) const { return y + (fields() - 1) * n; }
+  const double* smoothing(const double* y) const { return y + (fields() - 1) * n; }
   double* globals(double* y) const { return y + fields() * n; }
   const double* globals(const double* y) const { return y + fields() * n; }
 };
@@ -146,8 +150,8 @@ struct ParticleSet {
   Index size() const { return layout.n; }
 
   void resize(int D, Index n, bool viscous, bool charged = false, bool charged_eos = false, int source_globals = 0,
-              bool diffusion = false) {
-    layout = StateLayout{D, n, viscous, charged, source_globals, diffusion};
+              bool diffusion = false, bool adaptive_h = false) {
+    layout = StateLayout{D, n, viscous, charged, source_globals, diffusion, adaptive_h};
     state.assign(layout.size(), 0.0);
     for (auto* f : {&weight, &sigma_star, &dsigma_star, &gamma, &energy_density, &pressure,
                     &entropy_density, &temperature, &sound_speed_squared})

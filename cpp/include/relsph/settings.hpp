@@ -10,6 +10,15 @@
 
 namespace relsph {
 
+/// Per-particle smoothing lengths (sph.adaptive_h): h_a = s_a h, h_eta,a = s_a h_eta, s_a = 1 at
+/// tau0 and d s_a/dtau = -(s_a/D) (d sigma*_a/dtau)/sigma*_a (constant neighbour number), held in
+/// [h_min, h_max]; a pair uses s_ab = (s_a + s_b)/2 (docs/physics.md §5.1).
+struct AdaptiveHSettings {
+  bool enabled = false;
+  double h_min = 0.5;  ///< lower bound of s_a (a multiple of the initial h)
+  double h_max = 4.0;  ///< upper bound of s_a
+};
+
 struct SPHSettings {
   double h = 0.1;      ///< [fm]; Cartesian: every axis
   double h_eta = 0.1;  ///< Milne only
@@ -22,6 +31,7 @@ struct SPHSettings {
   bool gradient_deconvolution = false;  ///< one van Cittert step on G (with gradient_correction)
   /// Morton order of the engine's storage; inputs and outputs keep the user's order.
   bool sort_particles = false;
+  AdaptiveHSettings adaptive_h;
 };
 
 struct TimeSettings {

@@ -191,6 +191,8 @@ struct SourceInput {
   const std::uint8_t* frozen = nullptr;
   double h = 0.1;       ///< fluid smoothing length [fm]
   double h_eta = 0.1;   ///< fluid longitudinal smoothing length (Milne (3+1)D) [1]
+  /// sph.adaptive_h: particle a's smoothing lengths are smoothing[a] (h, h_eta); null: fixed.
+  const double* smoothing = nullptr;
 };
 
 /// One line of a jet's history, internal units.
