@@ -85,6 +85,10 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
                 "compression rate (in c_s/h) at which the switch is alpha/2; 0 = alpha wherever compressed"),
     EngineField("sph.shock_capturing.conductivity", "sph.shock_capturing.conductivity", "",
                 "artificial conductivity kappa (diffusion of e/sigma, times the switch alpha_a/alpha); 0 = off"),
+    EngineField("sph.adaptive_h.enabled", "sph.adaptive_h.enabled", "",
+                "per-particle smoothing lengths following each particle's volume"),
+    EngineField("sph.adaptive_h.h_min", "sph.adaptive_h.h_min", "", "lower bound of h_a/h"),
+    EngineField("sph.adaptive_h.h_max", "sph.adaptive_h.h_max", "", "upper bound of h_a/h"),
     EngineField("time.dt", "time.dt", "fm/c", "fixed time step; 0 = adaptive", null=0.0),
     EngineField("time.cfl", "time.cfl", "", "adaptive dt = cfl min(h, tau h_eta) / max signal speed"),
     EngineField("time.dt_max", "time.dt_max", "fm/c", "cap on the adaptive step"),
@@ -162,7 +166,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
 
 #: The engine's settings classes and the section (engine path prefix) each holds.
 SETTINGS_CLASSES: dict[str, str] = {
-    "Settings": "", "SPHSettings": "sph.", "ShockCapturingSettings": "sph.shock_capturing.", "TimeSettings": "time.", "EoSSettings": "eos.",
+    "Settings": "", "SPHSettings": "sph.", "ShockCapturingSettings": "sph.shock_capturing.",
+    "AdaptiveHSettings": "sph.adaptive_h.", "TimeSettings": "time.", "EoSSettings": "eos.",
     "HydroSettings": "hydro.", "DiffusionSettings": "hydro.diffusion.", "ShearSettings": "hydro.shear.",
     "ShearCoefficientSettings": "hydro.shear.coefficients.", "BulkSettings": "hydro.bulk.",
     "BulkCoefficientSettings": "hydro.bulk.coefficients.", "RegulatorSettings": "hydro.regulator.",
