@@ -395,7 +395,8 @@ void register_simulation(py::module_& m) {
       .def("snapshot", [](PySimulation& self) { return fields_to_dict(self.impl->snapshot()); },
            "Copies of the per-particle output fields in output units (GeV, GeV/fm^3, 1/fm^3, fm).")
       .def("freezeout_surface", [](PySimulation& self) { return fields_to_dict(self.impl->freezeout_surface()); },
-           "The freeze-out surface elements found so far (docs/formats.md, group freezeout).")
+           "The freeze-out surface elements found so far (docs/formats.md, group freezeout); runs with charge "
+           "diffusion add diffusion_current (N, 12): V_B, V_S, V_Q, tetrad components as u [1/fm^3].")
       .def("conservation",
            [](PySimulation& self) {
              const relsph::Conservation c = self.impl->conservation();

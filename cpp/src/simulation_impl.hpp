@@ -211,6 +211,7 @@ class Simulation final : public SimulationBase {
     frozen_count_ = 0;
     isolated_count_ = 0;
     elements_.clear();
+    element_diffusion_.clear();
     refresh(y);
     if (criterion_.enabled()) start_freezeout(y);
   }
@@ -585,6 +586,8 @@ class Simulation final : public SimulationBase {
     add("pair_buffers.work_terms", work_terms_);
     add("freezeout.previous_criterion", previous_criterion_);
     add("freezeout.previous", previous_);
+    add("freezeout.previous_diffusion", previous_diffusion_);
+    add("freezeout.element_diffusion", element_diffusion_);
     add("freezeout.frozen", frozen_);
     add("freezeout.dead", dead_);
     add("freezeout.dead_scratch", dead_scratch_);
@@ -2223,8 +2226,14 @@ class Simulation final : public SimulationBase {
         for (int c = 0; c < 10; ++c) rec[12 + c] = pi[ra[c]][rb[c]];
       }
     }
+    // Diffusion runs: the spatial tetrad components V_X^k (particle axis order), after the rest.
+    if (diffusion_)
+      for (int X = 0; X < 3; ++X)
+        for (int k = 0; k < D; ++k) rec[kRecord + X * D + k] = L.diffusion_current(y, X, k)[a];
   }
   static constexpr int kRecord = 25;
+  /// Record slots including the diffusion currents (3 D, kept in previous_diffusion_).
+  static constexpr int kRecordAll = kRecord + 3 * D;
   /// Smallest det L for which the gradient correction is applied (L = 1 in the bulk, about 1/2
   /// per missing half-space at a free edge).
   static constexpr double kMinCorrectionDeterminant = 0.7;
@@ -2239,13 +2248,28 @@ class Simulation final : public SimulationBase {
   void store_record(Index a, const double* rec) {
     previous_criterion_[a] = rec[0];
     for (int m = 1; m < kRecord; ++m) previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1] = static_cast<float>(rec[m]);
+    if (diffusion_)
+      for (int m = kRecord; m < kRecordAll; ++m)
+        previous_diffusion_[static_cast<std::size_t>(a) * (3 * D) + m - kRecord] = static_cast<float>(rec[m]);
+  }
+
+  /// The element's diffusion currents V_X^mu (tetrad, 4 per charge, B S Q) from the record's
+  /// spatial components, V^0 from u_mu V^mu = 0 with the element's u (as u^0 from u.u = 1).
+  void push_element_diffusion(const SurfaceElement& el, const double* rec) {
+    for (int X = 0; X < 3; ++X) {
+      double V[4] = {0, 0, 0, 0};
+      for (int k = 0; k < D; ++k) V[axes_[k]] = rec[kRecord + X * D + k];
+      V[0] = (el.u[1] * V[1] + el.u[2] * V[2] + el.u[3] * V[3]) / el.u[0];
+      for (int m = 0; m < 4; ++m) element_diffusion_.push_back(V[m]);
+    }
   }
 
   void start_freezeout(const double* y) {
     const Index n = particles_.size();
     previous_criterion_.assign(n, 0.0);
     previous_.assign(static_cast<std::size_t>(kRecord - 1) * n, 0.0f);
-    double rec[kRecord];
+    previous_diffusion_.assign(diffusion_ ? static_cast<std::size_t>(3 * D) * n : 0, 0.0f);
+    double rec[kRecordAll];
     frozen_.assign(n, 0);
     frozen_count_ = 0;
     for (Index a = 0; a < n; ++a) {
@@ -2270,7 +2294,7 @@ class Simulation final : public SimulationBase {
     const double* pos[3];
     positions_of(y, pos);
     const double Xf = criterion_.value, dtau = tau_ - previous_tau_;
-    double now[kRecord];
+    double now[kRecordAll];
     // 1. Which particles cross in this step (the others record their current values).
     std::vector<Index>& crossing = crossing_;
     crossing.clear();
@@ -2330,9 +2354,11 @@ class Simulation final : public SimulationBase {
       std::sort(crossing.begin(), crossing.end(), [&](Index p, Index q) { return particle_id_[p] < particle_id_[q]; });
     for (const Index a : crossing) {
       current_record(y, a, now);
-      double before[kRecord];
+      double before[kRecordAll];
       before[0] = previous_criterion_[a];
       for (int m = 1; m < kRecord; ++m) before[m] = previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1];
+      if (diffusion_)
+        for (int m = kRecord; m < kRecordAll; ++m) before[m] = previous_diffusion_[static_cast<std::size_t>(a) * (3 * D) + m - kRecord];
       const double X0 = before[0], X1 = now[0];
       frozen_[a] = 1;
       ++frozen_count_;
@@ -2355,6 +2381,7 @@ class Simulation final : public SimulationBase {
         el.dsigma[0] = c * el.u[0];
         for (int m = 1; m < 4; ++m) el.dsigma[m] = -c * el.u[m] * (Coords::is_milne && m == 3 ? tau_ : 1.0);
         elements_.push_back(el);
+        if (diffusion_) push_element_diffusion(el, now);
         continue;
       }
       const double f = X0 > X1 ? (X0 - Xf) / (X0 - X1) : 1.0;  // fraction of the step
@@ -2387,6 +2414,10 @@ class Simulation final : public SimulationBase {
       el.dsigma[1] = el.dsigma[2] = el.dsigma[3] = 0.0;
       for (int k = 0; k < D; ++k) el.dsigma[axes_[k]] = -grad[k] * scale;
       elements_.push_back(el);
+      if (diffusion_) {
+        for (int m = kRecord; m < kRecordAll; ++m) now[m] = before[m] + f * (now[m] - before[m]);
+        push_element_diffusion(el, now);
+      }
     }
     previous_tau_ = tau_;
     detected_step_ = steps_;
@@ -2416,7 +2447,10 @@ class Simulation final : public SimulationBase {
       for (int X = 0; X < 3; ++X) mu.data[i * 3 + X] = el.mu[X] * hb;
       for (int c = 0; c < 10; ++c) pi.data[i * 10 + c] = el.pi[c] * hb;
     }
-    return {x, ds, u, T, mu, e, P, pi, Pi};
+    std::vector<NamedField> out{x, ds, u, T, mu, e, P, pi, Pi};
+    // Diffusion runs: V_B^mu, V_S^mu, V_Q^mu (tetrad, as u) [1/fm^3], 12 columns per element.
+    if (diffusion_) out.push_back(NamedField{"diffusion_current", 12, element_diffusion_, true});
+    return out;
   }
 
   // ---------------------------------------------------------------- time step and checks
@@ -2719,6 +2753,7 @@ class Simulation final : public SimulationBase {
     a.io(revival_rates_), a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
     a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
     a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
+    a.io(previous_diffusion_), a.io(element_diffusion_);
     a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
     // Charged EoS: the previous s (warm start), the ladder's per-particle rung-change counts and
     // entropy, and its pending moves (the rung itself is particles_.eos_rung). The step-redo
@@ -2797,6 +2832,8 @@ class Simulation final : public SimulationBase {
   std::vector<double> deconvolution_;   ///< sph.gradient_deconvolution: smoothing residual, D*D n
   std::vector<std::uint8_t> correction_usable_;  ///< sph.gradient_deconvolution: linear correction applied
   std::vector<SurfaceElement> elements_;
+  std::vector<float> previous_diffusion_;   ///< diffusion runs: V_X^k of the previous check, 3 D per particle
+  std::vector<double> element_diffusion_;   ///< diffusion runs: V_X^mu of each element, 12 per element (tetrad)
   std::vector<Index> crossing_;                 ///< scratch of detect_crossings
   std::vector<unsigned char> crossing_wanted_;  ///< scratch of detect_crossings
   std::vector<double> crossing_value_, crossing_gradient_;  ///< scratch of detect_crossings

@@ -294,6 +294,8 @@ def test_ccake_layouts_round_trip(tmp_path: Path, layout: str, widths: tuple[int
         s = surface_of("milne", d, n=10, seed=50 + d)
         dens = np.random.default_rng(7).uniform(-0.01, 0.05, (10, 3))
         q = np.random.default_rng(8).normal(0, 0.01, (10, 3, 4))
+        # u_mu q^mu = 0 (read_ccake gives them to the surface, which checks it)
+        q[:, :, 0] = np.einsum("ni,nXi->nX", s.u[:, 1:], q[:, :, 1:]) / s.u[:, :1]
         codes = np.array(["lattice", "tanh_conformal"] * 5, dtype=object)
         path = write_ccake(s, tmp_path / f"{layout}{d}.dat", layout=layout, densities=dens,
                            diffusion=q, eos_type=codes)

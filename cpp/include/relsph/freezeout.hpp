@@ -52,6 +52,8 @@ struct FreezeoutCriterion {
 
 /// One element, in internal units; four-vectors in (tau, x, y, eta) / (t, x, y, z) order with
 /// tetrad components for u (tau u^eta) and pi (tau pi^{i eta}, tau^2 pi^{eta eta}).
+/// Runs with charge diffusion keep the element's currents V_X^mu (tetrad, tau V^eta; 1/fm^3)
+/// beside it (Simulation::element_diffusion_, 12 per element), so that other runs pay nothing.
 struct SurfaceElement {
   double x[4];       ///< tau, x, y, eta_s
   double dsigma[4];  ///< covariant dsigma_mu [fm^3], J included

@@ -150,7 +150,7 @@ def to_ccake_array(
     and constant-c_s^2 EoS (pass the run's values otherwise: :func:`relsph.freezeout.load_run`).
     ``densities``: N×3 n_B, n_S, n_Q [1/fm^3] (default 0); the sFO column is
     s T^3 = (e + P - mu.n) T^2. ``diffusion``: N×3×4 q_X^mu, tetrad components [1/fm^3]
-    (default 0). ``eos_type``: a family name, a code or one per element (default: conformal).
+    (default: the surface's ``diffusion_current``, 0 without one). ``eos_type``: a family name, a code or one per element (default: conformal).
     """
     _check(surface)
     _check_layout(layout)
@@ -202,7 +202,8 @@ def to_ccake_array(
     cols += [surface.position[:, idx], sT3[:, None], e_fm[:, None], T[:, None],
              surface.chemical_potential / HBARC, w_fm[:, None], cs2[:, None]]
     if layout != "2025":
-        q = np.zeros((n, 3, 4)) if diffusion is None else np.array(diffusion, float).reshape(n, 3, 4)
+        q = (surface.diffusion().copy() if diffusion is None
+             else np.array(diffusion, float).reshape(n, 3, 4))
         q[:, :, 3] = q[:, :, 3] / coord[:, None]  # tetrad -> coordinate q^eta
         cols += [dens, q.reshape(n, 12)]
     if layout == "current":
@@ -239,7 +240,9 @@ def from_ccake_array(
     surface, see :func:`read_ccake`).
 
     CCAKE files carry no freeze-out criterion: ``criterion`` names it and ``value`` defaults
-    to the median T (``temperature``) or e (``energy_density``) of the elements.
+    to the median T (``temperature``) or e (``energy_density``) of the elements. Non-zero
+    diffusion columns (layouts ``current``, ``bqssampler``) become the surface's
+    ``diffusion_current`` (tetrad: q^eta times tau); all-zero ones give a surface without.
     """
     data = np.asarray(data, dtype=np.float64)
     ncol = data.shape[1] if data.ndim == 2 else -1
@@ -292,6 +295,13 @@ def from_ccake_array(
     pti = np.einsum("nij,nj->ni", tensor[:, 1:, 1:], u[:, 1:]) / u[:, :1]
     tensor[:, 0, 1:] = pti
     tensor[:, 1:, 0] = pti
+    diffusion = None
+    if _WIDTHS[ncol][1] != "2025":
+        base = len(ccake_columns(d, "2025")) + 3
+        q = data[:, base: base + 12].reshape(n, 3, 4).copy()
+        if q.any():
+            q[:, :, 3] *= coord[:, None]  # coordinate -> tetrad q^eta
+            diffusion = q.reshape(n, 12)
     surf = Surface(
         coordinates=coordinates,
         dimension=d,
@@ -307,6 +317,7 @@ def from_ccake_array(
         pressure=w - e,
         shear_stress=tensor_to_triangle(tensor * HBARC),
         bulk_pressure=bulk,
+        diffusion_current=diffusion,
         units=canonical_units(coordinates),
     )
     return surf

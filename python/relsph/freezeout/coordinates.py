@@ -3,7 +3,7 @@
 With t = tau cosh(eta_s), z = tau sinh(eta_s), the orthonormal Milne tetrad is
 e_tau = (cosh, 0, 0, sinh) and e_eta/tau = (sinh, 0, 0, cosh) in (t, x, y, z). Hence
 
-- contravariant tetrad components (u, pi) go to Cartesian with the boost L(eta_s):
+- contravariant tetrad components (u, pi, the diffusion currents V_X) go to Cartesian with the boost L(eta_s):
   V^t = ch V^tau + sh V^eta^,  V^z = sh V^tau + ch V^eta^  (pi: L pi L^T);
 - covariant components go with L(-eta_s): ds_t = ch ds_tau - sh ds_eta^, ds_z = -sh ds_tau +
   ch ds_eta^, where ds_eta^ = ds_eta / tau is the tetrad component of the coordinate ds_eta.
@@ -39,15 +39,19 @@ def boost_matrices(rapidity: np.ndarray) -> np.ndarray:
     return out
 
 
-def _transform(surface: Surface, rapidity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(u, tetrad dsigma, pi triangle) boosted by ``rapidity`` (contravariant L(r), covariant
-    L(-r))."""
+def _transform(surface: Surface, rapidity: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """(u, tetrad dsigma, pi triangle, diffusion N×12 or None) boosted by ``rapidity``
+    (contravariant L(r), covariant L(-r))."""
     L = boost_matrices(rapidity)
     Linv = boost_matrices(-rapidity)
     u = np.einsum("nab,nb->na", L, surface.u)
     ds = np.einsum("nab,nb->na", Linv, surface.tetrad_dsigma())
     pi = np.einsum("nac,ncd,nbd->nab", L, surface.shear_tensor(), L)
-    return u, ds, tensor_to_triangle(pi)
+    V = None
+    if surface.diffusion_current is not None:
+        V = np.einsum("nab,nXb->nXa", L, surface.diffusion()).reshape(len(surface), 12)
+    return u, ds, tensor_to_triangle(pi), V
 
 
 def milne_to_cartesian(surface: Surface) -> Surface:
@@ -64,12 +68,13 @@ def milne_to_cartesian(surface: Surface) -> Surface:
             "a (2+1)D boost-invariant Milne surface has no Cartesian form (it is per unit eta_s)"
         )
     tau, eta = surface.position[:, 0], surface.position[:, 3]
-    u, ds, pi = _transform(surface, eta)
+    u, ds, pi, V = _transform(surface, eta)
     position = surface.position.copy()
     position[:, 0] = tau * np.cosh(eta)
     position[:, 3] = tau * np.sinh(eta)
     return surface.replace(coordinates="cartesian", dimension=3, position=position, u=u,
-                           dsigma=ds, shear_stress=pi, units=canonical_units("cartesian"))
+                           dsigma=ds, shear_stress=pi, diffusion_current=V,
+                           units=canonical_units("cartesian"))
 
 
 def cartesian_to_milne(surface: Surface) -> Surface:
@@ -89,10 +94,10 @@ def cartesian_to_milne(surface: Surface) -> Surface:
                              "cone t > |z|: no Milne coordinates")
     tau = np.sqrt(t * t - z * z)
     eta = np.arctanh(z / t)
-    u, ds, pi = _transform(surface, -eta)
+    u, ds, pi, V = _transform(surface, -eta)
     ds[:, 3] *= tau  # tetrad -> coordinate ds_eta
     position = surface.position.copy()
     position[:, 0] = tau
     position[:, 3] = eta
     return surface.replace(coordinates="milne", dimension=3, position=position, u=u, dsigma=ds,
-                           shear_stress=pi, units=canonical_units("milne"))
+                           shear_stress=pi, diffusion_current=V, units=canonical_units("milne"))

@@ -19,8 +19,17 @@ col   quantity                            units in the file
       xx, xy, xeta, yy, yeta, etaeta}
 28    Pi                                  1/fm^4
 29    rho_B                               1/fm^3   (charged runs: the run's EoS)
-30-33 q^mu (baryon diffusion)             (relsph: 0, not on the surface)
+30-33 q^tau, q^x, q^y, tau q^eta          1/fm^3   (baryon diffusion V_B, tetrad as u;
+                                                    0 for surfaces without diffusion)
 ====  ==================================  =========================================
+
+Columns 29-33 as MUSIC writes them (``MUSIC-fluid/MUSIC`` src/evolve.cpp, commit ace023d:
+``rhob`` and ``Wmunu[10..13]``, the dissipative part of J_B^mu = rho_B u^mu + q^mu, both in
+MUSIC's 1/fm^3 without a factor, q projected orthogonal to u) and iSS reads them
+(``chunshen1987/iSS`` src/readindata.cpp, commit 017d6d5, ``read_FOsurfdat_MUSIC`` and
+``..._boost_invariant``, binary branch: ``Bn = array[29]``, ``qmu = array[30..33] * hbarC``,
+then ``regulate_surface_cells`` resets q^tau = (u1 q1 + u2 q2 + u3 q3)/u0, the flat contraction
+of tetrad components, so q^eta enters as tau q^eta like u3 = tau u^eta).
 
 iSS's contraction is p.dsigma = tau (p^tau a_0 + p^x a_1 + p^y a_2 + p^eta^ a_3 / tau) with
 p^eta^ = m_T sinh(y - eta_s) and u.p = u^tau p^tau - u^x p^x - u^y p^y - (tau u^eta) p^eta^,
@@ -88,7 +97,8 @@ def _milne(surface: Surface) -> Surface:
 def to_music_array(surface: Surface, baryon_density: np.ndarray | None = None) -> np.ndarray:
     """N×34 float64 array of the MUSIC surface columns (file units). Cartesian (3+1)D surfaces
     are converted to Milne first. ``baryon_density``: n_B per element [1/fm^3] (column 29;
-    default 0)."""
+    default 0). Columns 30-33: the surface's baryon diffusion current V_B^mu (tetrad,
+    1/fm^3; 0 without ``diffusion_current``)."""
     s = _milne(surface)
     n = len(s)
     tau = s.position[:, 0]
@@ -107,7 +117,8 @@ def to_music_array(surface: Surface, baryon_density: np.ndarray | None = None) -
     out[:, 28] = s.bulk_pressure / HBARC
     if baryon_density is not None:
         out[:, 29] = np.asarray(baryon_density, dtype=np.float64).reshape(n)
-    # 30-33 q^mu: the surface carries no diffusion currents -> 0
+    if s.diffusion_current is not None:
+        out[:, 30:34] = s.diffusion()[:, 0, :]  # V_B^mu, tetrad, 1/fm^3 as MUSIC writes q^mu
     return out
 
 
@@ -120,7 +131,9 @@ def from_music_array(
     path: str | None = None,
 ) -> Surface:
     """Surface from an N×34 array of MUSIC columns (file units); ``dimension`` 2 for a
-    boost-invariant surface (eta_s, ds_eta, u^eta dropped as iSS's hydro_mode 1 does)."""
+    boost-invariant surface (eta_s, ds_eta, u^eta dropped as iSS's hydro_mode 1 does).
+    Non-zero q^mu (columns 30-33) become the surface's V_B (``diffusion_current``, V_S = V_Q
+    = 0); a file with q = 0 gives a surface without diffusion."""
     data = np.asarray(data, dtype=np.float64).reshape(-1, ISS_FLOATS_PER_ELEMENT)
     tau = data[:, 0]
     position = data[:, 0:4].copy()
@@ -132,6 +145,10 @@ def from_music_array(
     T = data[:, 13] * HBARC
     e = data[:, 12] * HBARC
     P = data[:, 17] * T - e
+    diffusion = None
+    if np.any(data[:, 30:34] != 0.0):
+        diffusion = np.zeros((data.shape[0], 12))
+        diffusion[:, 0:4] = data[:, 30:34]
     surface = Surface(
         coordinates="milne",
         dimension=dimension,
@@ -146,6 +163,7 @@ def from_music_array(
         pressure=P,
         shear_stress=data[:, 18:28] * HBARC,
         bulk_pressure=data[:, 28] * HBARC,
+        diffusion_current=diffusion,
         units=canonical_units("milne"),
     )
     surface.path = path
@@ -250,24 +268,26 @@ def iss_parameters(surface: Surface, *, baryon_density: np.ndarray | None = None
 
     - ``hydro_mode``: 1 (MUSIC boost-invariant) for (2+1)D Milne, else 2 (MUSIC (3+1)D)
     - ``turn_on_bulk``: 1 when any Pi != 0; ``turn_on_rhob``: 1 when any n_B != 0
-      (``baryon_density``); ``turn_on_diff`` = 0 (the surface has no q^mu)
-    - ``include_deltaf_shear`` / ``include_deltaf_bulk``: 1 when pi / Pi are non-zero
-    - ``include_deltaf_diffusion`` = 0
+      (``baryon_density``); ``turn_on_diff``: 1 when the baryon diffusion current V_B is
+      non-zero (``diffusion_current``)
+    - ``include_deltaf_shear`` / ``include_deltaf_bulk`` / ``include_deltaf_diffusion``: 1
+      when pi / Pi / V_B are non-zero
     - ``quantum_statistics`` = 1 (Bose/Fermi f_eq, as relsph's Cooper-Frye check)
     - ``regulateEOS`` = 0: iSS keeps the surface's T, P and mu
     """
     viscous_shear = int(bool(np.any(surface.shear_stress != 0.0)))
     viscous_bulk = int(bool(np.any(surface.bulk_pressure != 0.0)))
     rhob = int(baryon_density is not None and bool(np.any(np.asarray(baryon_density) != 0.0)))
+    diff = int(bool(np.any(surface.diffusion()[:, 0, :] != 0.0)))
     return {
         "hydro_mode": 1 if surface.boost_invariant else 2,
         "turn_on_bulk": viscous_bulk,
         "turn_on_rhob": rhob,
-        "turn_on_diff": 0,
+        "turn_on_diff": diff,
         "regulateEOS": 0,
         "include_deltaf_shear": viscous_shear,
         "include_deltaf_bulk": viscous_bulk,
-        "include_deltaf_diffusion": 0,
+        "include_deltaf_diffusion": diff,
         "quantum_statistics": 1,
     }
 
@@ -311,7 +331,7 @@ def write_iss(
 
     ``music_input`` carries the lines iSS parses from it: ``freeze_surface_in_binary 1``,
     ``Include_Bulk_Visc_Yes_1_No_0``, ``Include_Rhob_Yes_1_No_0``,
-    ``turn_on_baryon_diffusion 0`` and ``EOS_to_use`` (default :func:`iss_eos_to_use` of
+    ``turn_on_baryon_diffusion`` (1 with a non-zero V_B) and ``EOS_to_use`` (default :func:`iss_eos_to_use` of
     ``eos_type``, the run's ``eos.type``), plus ``relsph_*`` lines with the criterion, value
     and dimension for :func:`read_iss` (iSS ignores unknown lines).
 

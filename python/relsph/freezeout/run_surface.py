@@ -8,8 +8,11 @@ element's (T, mu_B, mu_S, mu_Q): ``eos.from_temperature_mu`` of the EoS object t
 attribute). That needs the compiled engine; uncharged conformal and constant-c_s^2 runs do not
 (n = 0, c_s^2 = P/e exactly).
 
-The diffusion currents q^mu are not on the surface (the engine does not store them): exports
-write 0 there and :func:`load_run` says so in :attr:`RunSurface.notes` for runs with diffusion.
+The diffusion currents V_X^mu of runs with charge diffusion are on the surface (dataset
+``diffusion_current``, interpolated to each crossing by the engine) and the exports write them
+where the format has columns for them. A file of a diffusion run written before the engine
+recorded them has no such dataset: exports write q^mu = 0 and :func:`load_run` says so in
+:attr:`RunSurface.notes`.
 """
 
 from __future__ import annotations
@@ -126,10 +129,10 @@ def run_surface_of(surface: Surface, config: dict[str, Any] | None = None, *,
             family = np.full(n, eos_type, dtype=object)
         if not charges:
             densities = np.zeros((n, 3))
-    if diffusion:
-        notes.append("the run had charge diffusion, but the surface does not store q^mu (the "
-                     "engine writes no diffusion currents into the freezeout group): q^mu is "
-                     "written as 0")
+    if diffusion and not surface.has_diffusion:
+        notes.append("the run had charge diffusion, but its freezeout group has no "
+                     "diffusion_current dataset (written by an older relsph): q^mu is written "
+                     "as 0")
     return RunSurface(surface=surface, eos_type=eos_type, charges=charges, diffusion=diffusion,
                       densities=densities, sound_speed_squared=cs2, family=family, notes=notes,
                       path=path)

@@ -80,7 +80,9 @@ def _slices(surface: Surface, eta_max: float) -> Surface:
                            energy_density=surface.energy_density[rep],
                            pressure=surface.pressure[rep],
                            shear_stress=surface.shear_stress[rep],
-                           bulk_pressure=surface.bulk_pressure[rep])
+                           bulk_pressure=surface.bulk_pressure[rep],
+                           diffusion_current=(None if surface.diffusion_current is None
+                                              else surface.diffusion_current[rep]))
 
 
 def to_smash_array(surface: Surface, *, eta_max: float = 0.5) -> np.ndarray:

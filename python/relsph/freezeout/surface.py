@@ -21,9 +21,11 @@ Layout of the group (written by the engine, read here with h5py; docs/freezeout.
                                     xy, xeta, yy, yeta, etaeta with the tetrad factors
                                     tau pi^{i eta}, tau^2 pi^{eta eta} [GeV/fm^3]
   ``bulk_pressure``         N       Pi [GeV/fm^3]
+  ``diffusion_current``     N×12    optional (runs with charge diffusion): V_B^mu, V_S^mu, V_Q^mu,
+                                    4 components each, tetrad like u (tau V^eta) [1/fm^3]
   ========================  ======  ============================================================
 
-Milne conventions. ``u`` and ``shear_stress`` are components in the orthonormal tetrad
+Milne conventions. ``u``, ``shear_stress`` and ``diffusion_current`` are components in the orthonormal tetrad
 (e_tau, e_x, e_y, e_eta/tau), as everywhere in relsph. ``dsigma`` is the *coordinate* covariant
 vector d sigma_mu = tau dV (d_mu X)/(d_tau X) of the engine (cpp/include/relsph/freezeout.hpp),
 so its eta component is d sigma_eta in the coordinate basis and
@@ -50,6 +52,7 @@ __all__ = [
     "FreezeoutError",
     "Surface",
     "DATASET_COLUMNS",
+    "OPTIONAL_COLUMNS",
     "CANONICAL_UNITS",
     "read_surface",
     "write_surface",
@@ -70,6 +73,11 @@ DATASET_COLUMNS: dict[str, int] = {
     "bulk_pressure": 1,
 }
 
+#: optional datasets (absent in files of runs without them): name -> number of columns
+OPTIONAL_COLUMNS: dict[str, int] = {
+    "diffusion_current": 12,
+}
+
 #: units attribute that :func:`write_surface` writes (position: see :func:`_position_units`)
 CANONICAL_UNITS: dict[str, str] = {
     "dsigma": "fm^3",
@@ -80,6 +88,7 @@ CANONICAL_UNITS: dict[str, str] = {
     "pressure": "GeV/fm^3",
     "shear_stress": "GeV/fm^3",
     "bulk_pressure": "GeV/fm^3",
+    "diffusion_current": "1/fm^3",
 }
 
 CRITERIA = ("temperature", "energy_density")
@@ -87,6 +96,9 @@ COORDINATES = ("milne", "cartesian")
 
 #: |u.u - 1| allowed, relative to (u^tau)^2 (the engine interpolates u between two steps)
 U_NORMALISATION_TOLERANCE = 1e-3
+#: |u_mu V^mu| allowed, relative to u^tau |V| (|V| the largest component; the engine makes
+#: u.V = 0 exact before the float32 of a file rounds it)
+U_DOT_V_TOLERANCE = 1e-3
 
 # upper-triangle index pairs of the 10 shear_stress columns
 _TRIANGLE = [(a, b) for a in range(4) for b in range(a, 4)]
@@ -115,6 +127,9 @@ def _columns(name: str, coordinates: str) -> str:
         return ", ".join(("tau*u^eta" if a == "eta" else f"u^{a}") for a in axes)
     if name == "chemical_potential":
         return "mu_B, mu_S, mu_Q"
+    if name == "diffusion_current":
+        return ", ".join(("tau*" if a == "eta" and milne else "") + f"V_{X}^{a}"
+                         for X in "BSQ" for a in axes)
     if name == "shear_stress":
         names = []
         for a, b in _TRIANGLE:
@@ -138,6 +153,8 @@ def _check_units(name: str, units: str) -> str | None:
         return None if "fm" not in text and "GeV" not in text else "expected 1 (dimensionless)"
     if name in ("temperature", "chemical_potential"):
         return None if "GeV" in text and "fm" not in text else "expected GeV"
+    if name == "diffusion_current":
+        return None if text in ("1/fm^3", "fm^-3") else "expected 1/fm^3"
     # energy_density, pressure, shear_stress, bulk_pressure
     return None if "GeV" in text and "fm" in text else "expected GeV/fm^3"
 
@@ -163,6 +180,8 @@ class Surface:
     pressure: np.ndarray
     shear_stress: np.ndarray
     bulk_pressure: np.ndarray
+    #: N×12 V_B^mu, V_S^mu, V_Q^mu (tetrad, 1/fm^3); None for surfaces without diffusion
+    diffusion_current: np.ndarray | None = None
     units: dict[str, str] = field(default_factory=dict)
     path: str | None = None
 
@@ -174,6 +193,13 @@ class Surface:
             if ncol > 1 and arr.size == 0:
                 arr = arr.reshape(0, ncol)
             setattr(self, name, arr)
+        if self.diffusion_current is not None:
+            arr = np.asarray(self.diffusion_current, dtype=np.float64)
+            if arr.size == 0 and arr.ndim < 2:
+                arr = arr.reshape(0, 12)
+            if arr.ndim == 3 and arr.shape[1:] == (3, 4):  # N×3×4 (charge, component)
+                arr = arr.reshape(arr.shape[0], 12)
+            self.diffusion_current = arr
         if not self.units:
             self.units = canonical_units(self.coordinates)
         self.validate()
@@ -216,6 +242,17 @@ class Surface:
             if bad.any():
                 row = int(np.argwhere(bad)[0][0])
                 raise FreezeoutError(f"{self._where(name)}: non-finite value in element {row}")
+        V = self.diffusion_current
+        if V is not None:
+            if V.shape != (n, 12):
+                raise FreezeoutError(
+                    f"{self._where('diffusion_current')}: shape must be N×12 (V_B, V_S, V_Q, 4 "
+                    f"components each) with N = {n} (the rows of position), got {V.shape}")
+            bad = ~np.isfinite(V)
+            if bad.any():
+                row = int(np.argwhere(bad)[0][0])
+                raise FreezeoutError(f"{self._where('diffusion_current')}: non-finite value in "
+                                     f"element {row}")
         for name in ("temperature", "energy_density"):
             arr = getattr(self, name)
             if (arr <= 0).any():
@@ -238,6 +275,20 @@ class Surface:
                     f"components, tau u^eta in the last column), got u.u = {norm[row]:.6g} "
                     f"in element {row}"
                 )
+        if n > 0 and V is not None:
+            # u_mu V_X^mu = 0 (flat-metric contraction of tetrad components)
+            u = self.u
+            Vx = V.reshape(n, 3, 4)
+            udotV = u[:, None, 0] * Vx[:, :, 0] - np.einsum("ni,nXi->nX", u[:, 1:], Vx[:, :, 1:])
+            size = u[:, None, 0] * np.abs(Vx).max(axis=2)
+            off = np.abs(udotV) > U_DOT_V_TOLERANCE * size
+            if off.any():
+                row, X = (int(k) for k in np.argwhere(off)[0])
+                raise FreezeoutError(
+                    f"{self._where('diffusion_current')}: u_mu V_{'BSQ'[X]}^mu must be 0 "
+                    f"(tetrad components, tau V^eta in the last column), got "
+                    f"{udotV[row, X]:.6g} with |V| = {np.abs(Vx[row, X]).max():.6g} in element "
+                    f"{row}")
 
     # -- derived quantities -----------------------------------------------------------------
     def __len__(self) -> int:
@@ -268,6 +319,18 @@ class Surface:
     def volume(self) -> float:
         """Total sum of u^mu d sigma_mu [fm^3] (per unit eta_s in (2+1)D Milne)."""
         return float(self.u_dot_dsigma().sum())
+
+    @property
+    def has_diffusion(self) -> bool:
+        """Whether the surface carries diffusion currents (``diffusion_current`` present)."""
+        return self.diffusion_current is not None
+
+    def diffusion(self) -> np.ndarray:
+        """V_X^mu as N×3×4 (charge B, S, Q; tetrad component), zeros without diffusion
+        [1/fm^3]."""
+        if self.diffusion_current is None:
+            return np.zeros((len(self), 3, 4))
+        return self.diffusion_current.reshape(len(self), 3, 4)
 
     def shear_tensor(self) -> np.ndarray:
         """The full symmetric pi^{mu nu} (N×4×4, tetrad components, GeV/fm^3)."""
@@ -372,6 +435,28 @@ def read_surface(path: str | Path) -> Surface:
             if ncol > 1 and arr.ndim == 1 and arr.size == 0:
                 arr = arr.reshape(0, ncol)
             arrays[name] = arr
+        for name, ncol in OPTIONAL_COLUMNS.items():
+            if name not in g:
+                continue  # a surface without it (no diffusion, or written before it existed)
+            where = f"{p}: {GROUP}/{name}"
+            ds = g[name]
+            if not isinstance(ds, h5py.Dataset):
+                raise FreezeoutError(f"{where}: not a dataset")
+            if "units" not in ds.attrs:
+                raise FreezeoutError(f"{where}: missing attribute 'units'")
+            unit = _attr(ds.attrs["units"])
+            if not isinstance(unit, str):
+                raise FreezeoutError(f"{where}: attribute units must be a string, got {unit!r}")
+            why = _check_units(name, unit)
+            if why is not None:
+                raise FreezeoutError(f"{where}: units '{unit}': {why}")
+            units[name] = unit
+            if ds.dtype.kind not in "fiu":
+                raise FreezeoutError(f"{where}: must be numeric, got dtype {ds.dtype}")
+            arr = np.asarray(ds[()], dtype=np.float64)
+            if arr.ndim == 1 and arr.size == 0:
+                arr = arr.reshape(0, ncol)
+            arrays[name] = arr
     try:
         return Surface(coordinates=attrs["coordinates"], dimension=dimension,
                        criterion=attrs["criterion"], value=value, units=units,
@@ -397,8 +482,11 @@ def write_surface(surface: Surface, path: str | Path, *, overwrite: bool = False
         g.attrs["coordinates"] = surface.coordinates
         g.attrs["dimension"] = int(surface.dimension)
         units = canonical_units(surface.coordinates)
-        for name in DATASET_COLUMNS:
-            ds = g.create_dataset(name, data=getattr(surface, name))
+        for name in (*DATASET_COLUMNS, *OPTIONAL_COLUMNS):
+            data = getattr(surface, name)
+            if data is None:
+                continue
+            ds = g.create_dataset(name, data=data)
             ds.attrs["units"] = units[name]
             ds.attrs["columns"] = _columns(name, surface.coordinates)
     return p
