@@ -693,7 +693,7 @@ class Simulation:
         """
     def freezeout_surface(self) -> dict[typing.Any, typing.Any]:
         """
-        The freeze-out surface elements found so far (docs/formats.md, group freezeout).
+        The freeze-out surface elements found so far (docs/formats.md, group freezeout); runs with charge diffusion add diffusion_current (N, 12): V_B, V_S, V_Q, tetrad components as u [1/fm^3].
         """
     def initialise(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], u: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], cell_volume: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], field: str, values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], shear_stress: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, bulk_pressure: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, navier_stokes: bool = False, charge_field: str = 'chemical_potential', charges: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None) -> None:
         """

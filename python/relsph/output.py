@@ -295,11 +295,16 @@ FREEZEOUT_DATASETS: dict[str, Entry] = {
                     "(u.dsigma = the particle's rest-frame volume); per unit eta_s in (2+1)D Milne"),
     "u": Entry("N×4", "1", "contravariant u^mu with tau u^eta in place of u^eta"),
     "temperature": Entry("N", "GeV", "temperature"),
-    "chemical_potential": Entry("N×3", "GeV", "mu_B, mu_S, mu_Q (zero: no conserved charges yet)"),
+    "chemical_potential": Entry("N×3", "GeV", "mu_B, mu_S, mu_Q (zero without charges)"),
     "energy_density": Entry("N", "GeV/fm^3", "energy density"),
     "pressure": Entry("N", "GeV/fm^3", "pressure"),
     "shear_stress": Entry("N×10", "GeV/fm^3", "pi^{mu nu}, layout as in the snapshots (zero for ideal runs)"),
     "bulk_pressure": Entry("N", "GeV/fm^3", "bulk pressure Pi (zero for ideal runs)"),
+    "diffusion_current": Entry(
+        "N×12", "1/fm^3", "runs with charge diffusion only (absent otherwise): V_B^mu, V_S^mu, V_Q^mu, 4 "
+        "contravariant components each with tau V^eta in place of V^eta (as `u`); spatial components "
+        "interpolated between the two steps that bracket the crossing (isolated elements: the particle's "
+        "own), V^tau from u_mu V^mu = 0 with the element's u; zero for a charge that is not evolved"),
 }
 
 FAILURE_ATTRIBUTES: dict[str, Entry] = {
