@@ -140,7 +140,8 @@ void register_simulation(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("enabled", &AdaptiveHSettings::enabled)
       .def_readwrite("h_min", &AdaptiveHSettings::h_min)
-      .def_readwrite("h_max", &AdaptiveHSettings::h_max);
+      .def_readwrite("h_max", &AdaptiveHSettings::h_max)
+      .def_readwrite("growth_start", &AdaptiveHSettings::growth_start);
   py::class_<SPHSettings>(m, "SPHSettings", "Engine settings of the sph section.")
       .def(py::init<>())
       .def_readwrite("h", &SPHSettings::h)

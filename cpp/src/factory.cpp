@@ -207,6 +207,8 @@ void check_common(const Settings& s) {
       throw Error("sph.adaptive_h.h_min must be in (0, 1], got " + format_number(ah.h_min));
     if (!(ah.h_max >= 1.0 && std::isfinite(ah.h_max)))
       throw Error("sph.adaptive_h.h_max must be finite and >= 1, got " + format_number(ah.h_max));
+    if (!(ah.growth_start >= 1.0 && std::isfinite(ah.growth_start)))
+      throw Error("sph.adaptive_h.growth_start must be finite and >= 1, got " + format_number(ah.growth_start));
   }
   if (!(s.time.dt >= 0.0) || !std::isfinite(s.time.dt)) throw Error("time.dt must be >= 0 (0 = adaptive), got " + format_number(s.time.dt));
   if (s.coordinates == "milne") check_positive("initial_conditions.tau0", s.tau0);

@@ -79,6 +79,7 @@ class Simulation final : public SimulationBase {
     adaptive_ = settings.sph.adaptive_h.enabled;
     s_lo_ = settings.sph.adaptive_h.h_min;
     s_hi_ = settings.sph.adaptive_h.h_max;
+    s_start_ = std::pow(settings.sph.adaptive_h.growth_start, 1.0 / D);
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
     diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
@@ -736,7 +737,20 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double* sy = particles_.layout.smoothing(y);
     smoothing_.resize(n);
-    for (Index a = 0; a < n; ++a) smoothing_[a] = std::min(std::max(sy[a], s_lo_), s_hi_);
+    for (Index a = 0; a < n; ++a) smoothing_[a] = smoothing_of(sy[a]);
+  }
+  /// The factor s used from the evolved, volume-following one r (r^D = the particle's volume over
+  /// its initial one): r below 1 (compression) shrinks h at once, down to h_min; expansion grows h
+  /// only beyond r = growth_start^(1/D), as r/growth_start^(1/D), up to h_max, so that h/spacing
+  /// never falls below its initial value over growth_start^(1/D).
+  double smoothing_of(double r) const {
+    if (r < 1.0) return std::max(r, s_lo_);
+    return std::min(std::max(r / s_start_, 1.0), s_hi_);
+  }
+  /// ds/dr of smoothing_of (0 where a bound or the threshold holds s).
+  double smoothing_slope(double r) const {
+    if (r < 1.0) return r > s_lo_ ? 1.0 : 0.0;
+    return (r > s_start_ && r < s_hi_ * s_start_) ? 1.0 / s_start_ : 0.0;
   }
 
   /// sph.adaptive_h: d s_a/dtau = -(s_a/D) (d sigma*_a/dtau)|_h/sigma*_a (smoothing_change, from
@@ -1051,7 +1065,7 @@ class Simulation final : public SimulationBase {
     double* rate = smoothing_rate_.data();
     for (Index a = 0; a < n; ++a) {
       double r = -sy[a] * dsig[a] / (D * sig[a]);
-      if ((sy[a] >= s_hi_ && r > 0.0) || (sy[a] <= s_lo_ && r < 0.0)) r = 0.0;
+      if ((sy[a] >= s_hi_ * s_start_ && r > 0.0) || (sy[a] <= s_lo_ && r < 0.0)) r = 0.0;
       rate[a] = is_dead(a) ? 0.0 : r;
     }
     const auto& off = neighbours_.offsets();
@@ -1079,7 +1093,7 @@ class Simulation final : public SimulationBase {
             for (int k = 0; k < D; ++k) r_grad += dx[k] * grad[k];
             const double sab = 0.5 * (sa + smoothing_[b]);
             // unclamped factors move the kernel only inside the bounds
-            const double rab = 0.5 * ((sy[a] == sa ? ra : 0.0) + (sy[b] == smoothing_[b] ? rate[b] : 0.0));
+            const double rab = 0.5 * (smoothing_slope(sy[a]) * ra + smoothing_slope(sy[b]) * rate[b]);
             const double dW = -(D * W + r_grad) / sab * rab;
             sum += nu[b] * dW;
             acc[0][b] += nua * dW;
@@ -1092,7 +1106,7 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a) {
       if (skip && skip[a]) continue;
       const double self = -D * nu[a] * kernel_.self_value_scaled(smoothing_[a]) / smoothing_[a] *
-                          (sy[a] == smoothing_[a] ? rate[a] : 0.0);
+                          smoothing_slope(sy[a]) * rate[a];
       dsig[a] += smoothing_sum_[a] + self;
     }
   }
@@ -3106,6 +3120,7 @@ class Simulation final : public SimulationBase {
   double scale_[3] = {1, 1, 1};
   bool adaptive_ = false;             ///< sph.adaptive_h.enabled
   double s_lo_ = 0.5, s_hi_ = 4.0;    ///< sph.adaptive_h.h_min, h_max
+  double s_start_ = 1.0;              ///< sph.adaptive_h.growth_start^(1/D)
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change

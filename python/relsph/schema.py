@@ -89,6 +89,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
                 "per-particle smoothing lengths following each particle's volume"),
     EngineField("sph.adaptive_h.h_min", "sph.adaptive_h.h_min", "", "lower bound of h_a/h"),
     EngineField("sph.adaptive_h.h_max", "sph.adaptive_h.h_max", "", "upper bound of h_a/h"),
+    EngineField("sph.adaptive_h.growth_start", "sph.adaptive_h.growth_start", "",
+                "volume factor beyond which h grows"),
     EngineField("time.dt", "time.dt", "fm/c", "fixed time step; 0 = adaptive", null=0.0),
     EngineField("time.cfl", "time.cfl", "", "adaptive dt = cfl min(h, tau h_eta) / max signal speed"),
     EngineField("time.dt_max", "time.dt_max", "fm/c", "cap on the adaptive step"),

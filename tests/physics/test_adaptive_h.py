@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hydro_run import HydroRun, run_config
-from test_stress import trento_event, trento_run
+from scenes import trento_event, trento_run
 
 
 def adaptive(cfg: dict[str, Any], **bounds: float) -> dict[str, Any]:
@@ -138,16 +138,16 @@ def test_expanding_blob_keeps_its_neighbours() -> None:
     assert np.max(results[True][3]) > 1.5  # the outer particles' h grew
 
 
-def gubser_errors(tmp_path: Path, viscous: bool, adapt: bool) -> dict[str, float]:
+def gubser_errors(tmp_path: Path, viscous: bool, adapt: bool, **bounds: float) -> dict[str, float]:
     import test_physics_gubser as ideal_gubser
     import test_physics_viscous as visc_gubser
 
     if viscous:
         cfg = visc_gubser.gubser_config(0.1, 0.2)
-        run = run_config(adaptive(cfg) if adapt else cfg, tmp_path / f"v{adapt}.h5")
+        run = run_config(adaptive(cfg, **bounds) if adapt else cfg, tmp_path / f"v{adapt}{bounds}.h5")
         return visc_gubser.gubser_errors(run, 2.0)
     cfg = ideal_gubser.config(0.1, 0.2)
-    run = run_config(adaptive(cfg) if adapt else cfg, tmp_path / f"i{adapt}.h5")
+    run = run_config(adaptive(cfg, **bounds) if adapt else cfg, tmp_path / f"i{adapt}{bounds}.h5")
     return {"T": ideal_gubser.temperature_error(run, 2.0)}
 
 
@@ -163,6 +163,40 @@ def test_gubser_errors_with_adaptive_h(tmp_path: Path, viscous: bool) -> None:
     for key in fixed:
         assert adapt[key] < 2.2 * fixed[key], (key, fixed, adapt)
         assert adapt[key] > fixed[key], (key, fixed, adapt)  # the longer kernel smooths more
+
+
+@pytest.mark.slow
+def test_growth_start_keeps_the_smooth_flow_errors(tmp_path: Path) -> None:
+    """sph.adaptive_h.growth_start 2: h grows only once a particle's volume has doubled, so the
+    Gubser flow to tau = 2 (coarse: spacing 0.1, h 0.2) keeps its fixed-h accuracy. Measured,
+    fixed -> growth_start 2 (-> growth_start 1): ideal T 0.469 % -> 0.494 % (0.935 %); viscous
+    T 0.494 % -> 0.520 % (0.934 %), u^x 0.698 % -> 0.700 % (0.974 %), pi^xx 6.59 % -> 6.74 %
+    (8.86 %), pi^etaeta 2.55 % -> 2.03 % (3.67 %)."""
+    for viscous in (False, True):
+        fixed = gubser_errors(tmp_path, viscous, False)
+        late = gubser_errors(tmp_path, viscous, True, growth_start=2.0)
+        for key in fixed:
+            assert late[key] < 1.1 * fixed[key], (key, fixed, late)
+        assert late["T"] == pytest.approx(1.053 * fixed["T"], rel=0.02)
+
+
+def test_growth_start_holds_h_until_the_volume_has_grown() -> None:
+    """The factor used is 1 while the volume-following one r (r^D = V/V0) stays below
+    growth_start^(1/D), r/growth_start^(1/D) beyond: an expanding blob run with growth_start 2 and
+    with growth_start 1 evolve the same r until the first particle passes the threshold."""
+    cfg = blob(True)
+    cfg["sph"]["adaptive_h"]["growth_start"] = 2.0
+    sim = engine(cfg)
+    sim.advance(0.3, 10**6)
+    r = field(sim, "smoothing_factor")
+    assert r.max() > 1.0 and r.max() < 2.0 ** 0.5  # expanded, not yet past the threshold
+    assert sim.view_names().count("smoothing_factor") == 1
+    fixed = engine(blob(False))
+    fixed.advance(0.3, 10**6)
+    np.testing.assert_array_equal(field(sim, "energy_density"), field(fixed, "energy_density"))
+    sim.advance(3.0, 10**6)
+    r = field(sim, "smoothing_factor")
+    assert r.max() > 2.0 ** 0.5  # now the fast edge has doubled its volume and grows its h
 
 
 def surface_numbers(run: HydroRun) -> dict[str, float]:
