@@ -6,8 +6,10 @@ Cases: "lumpy", the b = 10 fm event of tests/physics/test_stress.py (trento_even
 ideal, (2+1)D Milne, grid step 0.4 fm, h = 0.8 fm) frozen out at T = 0.15 GeV; with --realistic
 also input/trento_event.yaml (the event its header names is made into a temporary folder with
 `relsph generate`, never into the repository). Each run is a fresh process with
-OMP_NUM_THREADS=1; fixed and adaptive alternate (A/B interleaved, --repeat times each), so that
-the load of the shared machine hits both alike; the CPU seconds are the medians.
+OMP_NUM_THREADS=1; the variants (VARIANTS: fixed h, the default adaptive h with growth_start 2,
+growth_start 1 without and with the regulator at max_inverse_reynolds 3) alternate (interleaved,
+--repeat times each), so that the load of the shared machine hits all alike; the CPU seconds
+are the medians.
 
 Run by hand:
     .venv/bin/python benchmarks/adaptive_h.py [--repeat 1] [--realistic]
@@ -44,7 +46,7 @@ print(json.dumps({
     "status": r.status, "particles": r.particles, "steps": r.steps, "tau_end": r.tau,
     "cpu_s": r.cpu_seconds, "wall_s": r.wall_seconds, "us_per_particle_step": r.us_per_particle_step_core,
     "elements": int(T.size), "isolated": int(r.isolated), "isolated_fraction": r.isolated / max(T.size, 1),
-    "hottest_GeV": float(T.max()), "above_3pct": float(np.mean(T > 1.03 * 0.15)),
+    "hottest_GeV": float(T.max()), "above_3pct": float(np.mean(T > 1.03 * 0.15)), "regulated": int(r.regulated),
     "energy_work_change": float(total[-1] / total[0] - 1),
     "energy_work_max": float(np.max(np.abs(total / total[0] - 1))),
 }))
@@ -54,7 +56,7 @@ print(json.dumps({
 def lumpy_config(folder: Path) -> dict:
     sys.path.insert(0, str(ROOT / "tests" / "physics"))
     sys.path.insert(0, str(ROOT / "tests"))
-    from test_stress import trento_event, trento_run
+    from scenes import trento_event, trento_run
 
     cfg = trento_run(trento_event(folder), 30.0)
     cfg["freezeout"] = {"temperature": 0.15, "stop_when_frozen": True}
@@ -76,9 +78,21 @@ def realistic_config(folder: Path) -> dict:
     return cfg
 
 
-def run(cfg: dict, adaptive: bool, out: Path) -> dict:
+#: name -> (sph.adaptive_h, hydro.regulator.max_inverse_reynolds or None)
+VARIANTS: dict[str, tuple[dict, float | None]] = {
+    "fixed": ({"enabled": False}, None),
+    "adaptive (default, growth_start 2)": ({"enabled": True, "growth_start": 2.0}, None),
+    "adaptive, growth_start 1": ({"enabled": True, "growth_start": 1.0}, None),
+    "adaptive, growth_start 1, regulator 3": ({"enabled": True, "growth_start": 1.0}, 3.0),
+}
+
+
+def run(cfg: dict, variant: str, out: Path) -> dict:
     cfg = json.loads(json.dumps(cfg))
-    cfg.setdefault("sph", {})["adaptive_h"] = {"enabled": adaptive}
+    adaptive_h, regulator = VARIANTS[variant]
+    cfg.setdefault("sph", {})["adaptive_h"] = adaptive_h
+    if regulator is not None:
+        cfg.setdefault("hydro", {}).setdefault("regulator", {})["max_inverse_reynolds"] = regulator
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     p = subprocess.run([sys.executable, "-c", RUN, json.dumps(cfg), str(out)], capture_output=True, text=True, env=env)
     if p.returncode != 0:
@@ -99,10 +113,10 @@ def main() -> None:
         if args.realistic:
             cases["realistic"] = realistic_config(folder)
         for name, cfg in cases.items():
-            runs: dict[str, list[dict]] = {"fixed": [], "adaptive": []}
+            runs: dict[str, list[dict]] = {v: [] for v in VARIANTS}
             for i in range(args.repeat):
-                for mode in ("fixed", "adaptive"):
-                    r = run(cfg, mode == "adaptive", folder / f"{name}_{mode}_{i}.h5")
+                for k, mode in enumerate(VARIANTS):
+                    r = run(cfg, mode, folder / f"{name}_{k}_{i}.h5")
                     print(name, mode, r, flush=True)
                     runs[mode].append(r)
             summary = {}

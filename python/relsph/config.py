@@ -367,7 +367,7 @@ class AdaptiveHConfig(_Section):
     h_min: float = Field(0.5, gt=0, le=1, description="lower bound of h_a/h")
     h_max: float = Field(4.0, ge=1, description="upper bound of h_a/h")
     growth_start: float = Field(
-        1.0, ge=1, description="volume factor of a particle beyond which its h grows (1: at once)"
+        2.0, ge=1, description="volume factor of a particle beyond which its h grows (1: at once)"
     )
 
 

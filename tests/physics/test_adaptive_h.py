@@ -17,7 +17,8 @@ from scenes import trento_event, trento_run
 
 def adaptive(cfg: dict[str, Any], **bounds: float) -> dict[str, Any]:
     out = copy.deepcopy(cfg)
-    out.setdefault("sph", {})["adaptive_h"] = {"enabled": True, **bounds}
+    # growth_start 1 (h follows the volume from the start) unless given: the full effect
+    out.setdefault("sph", {})["adaptive_h"] = {"enabled": True, "growth_start": 1.0, **bounds}
     return out
 
 
@@ -285,3 +286,12 @@ def test_bounds_are_checked() -> None:
         config_from_dict(adaptive(blob(False), h_min=1.5))
     with pytest.raises(ConfigError, match="h_max"):
         config_from_dict(adaptive(blob(False), h_max=0.5))
+    with pytest.raises(ConfigError, match="sph.adaptive_h.growth_start"):
+        config_from_dict(adaptive(blob(False), growth_start=0.5))
+    from relsph import _core
+
+    s = _core.Settings()
+    s.dimension, s.coordinates = 2, "cartesian"
+    s.sph.adaptive_h.enabled, s.sph.adaptive_h.growth_start = True, 0.9
+    with pytest.raises(_core.EngineError, match=r"^relsph: engine: sph.adaptive_h.growth_start must be finite and >= 1, got 0.9"):
+        _core.Simulation(s)

@@ -32,7 +32,7 @@ struct AdaptiveHSettings {
   double h_min = 0.5;  ///< lower bound of s_a (a multiple of the initial h)
   double h_max = 4.0;  ///< upper bound of s_a
   /// volume factor (nu/sigma*)/(nu/sigma*)_0 beyond which h grows (1 = at once)
-  double growth_start = 1.0;
+  double growth_start = 2.0;
 };
 
 struct SPHSettings {
