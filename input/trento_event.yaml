@@ -7,14 +7,15 @@
 # normalisation 24.36 GeV/fm^2 per unit of T_R makes the initial dS/deta = 11795 = 15215 / 1.29
 # (docs/initial_conditions.md, "Calibration": dN_ch/deta = 1943 with S/N_ch = 7.83 and the 29 %
 # viscous entropy production measured below; relsph.analysis.calibration.energy_normalisation).
-# Measured at the earlier normalisation 29.8 (initial dS/deta 13790; relsph run, OMP_NUM_THREADS=2,
-# a shared 2-core machine, 2026-12-17; docs/performance.md):
-#   2689 particles, 657 steps, every particle frozen out at tau = 10.50 fm/c, status ok,
-#   CPU 145 s (wall 322 s under load), energy + longitudinal work -> +5.0e-5, no regulator action,
-#   entropy dS/deta 13790 -> 17785 (+29.0 %: dN_ch/deta ~ 17785 / 7.83 = 2271, hence the
-#   calibrated 24.36 above; the run at 24.36 is not repeated here), surface 2132 elements of which
-#   1349 (63 %) isolated, hottest element T = 0.215 GeV (43 % above the threshold; 53 % of the
-#   elements are > 3 % above it): the dilute-edge targets of the engine are not met yet.
+# Measured at 24.36 (benchmarks/adaptive_h.py --realistic, one thread, 2026-12-24; docs/performance.md,
+# "Adaptive smoothing lengths"): 2670 particles, status ok, every particle frozen out;
+#   with sph.adaptive_h (as below): 612 steps to tau = 12.43 fm/c, CPU 27 s, energy + longitudinal
+#   work +5.6e-4, entropy +29.6 %, surface 2109 elements, 117 (5.5 %) isolated, hottest 0.1525 GeV
+#   (1.7 % above the threshold);
+#   with a fixed h (sph.adaptive_h.enabled false): 367 steps to 10.67 fm/c, CPU 15 s, +7.6e-5,
+#   1273 (60 %) isolated, hottest 0.207 GeV (49 % of the elements > 3 % above the threshold).
+# (The earlier normalisation 29.8, initial dS/deta 13790, gave dS/deta 17785 at the end, +29.0 %:
+# dN_ch/deta ~ 17785 / 7.83 = 2271, hence the calibrated 24.36.)
 dimension: 2
 coordinates: milne
 initial_conditions:
@@ -25,6 +26,8 @@ initial_conditions:
   interpretation: energy_density
   energy_cutoff: 0.001           # GeV/fm^3, on the free-streamed energy density
   free_streaming: {tau_fs: 0.6}  # fm/c; the hydro starts from the Landau-matched e, u, pi, Pi
+sph:
+  adaptive_h: {enabled: true}    # h follows the particles once their volume has doubled (growth_start 2)
 eos:
   type: lattice
 hydro:
