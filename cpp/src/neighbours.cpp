@@ -308,35 +308,26 @@ bool NeighbourList::needs_rebuild(const double* const* positions, const double* 
   if (builds_ == 0) return true;
   const Index n = n_;
   if ((size != nullptr) != !anchor_size_.empty()) return true;
-  if (size) {
-    // |d_a| + R |s_a - s_a0|/2 < R skin s_a0/2 for every a bounds what a pair (a, b) can have
-    // closed in on its support, |d_a| + |d_b| + R |s_ab - s_ab0|, by R skin s_ab0.
-    const double* s0 = anchor_size_.data();
-    const double half_R = 0.5 * support_radius_;
-    int moved = 0;
-#pragma omp parallel for reduction(| : moved) if (n > kParallelMin)
-    for (Index i = 0; i < n; ++i) {
-      double d2 = 0.0;
-      for (int k = 0; k < D_; ++k) {
-        const double d = positions[k][i] / scale_[k] - anchor_[k * n + i];
-        d2 += d * d;
-      }
-      const double reach = std::sqrt(d2) + half_R * std::abs(size[i] - s0[i]);
-      if (!(reach < max_shift_ * s0[i])) moved |= 1;
-    }
-    return moved != 0;
-  }
-  const double limit2 = max_shift_ * max_shift_;
-  int moved = 0;
-#pragma omp parallel for reduction(| : moved) if (n > kParallelMin)
-  for (Index i = 0; i < n; ++i) {
+  // |d_a|^2: the displacement since the build, in units of the scales
+  auto shift2 = [&](Index i) {
     double d2 = 0.0;
     for (int k = 0; k < D_; ++k) {
       const double d = positions[k][i] / scale_[k] - anchor_[k * n + i];
       d2 += d * d;
     }
-    // A NaN position also triggers a rebuild, which then reports it.
-    if (!(d2 < limit2)) moved |= 1;
+    return d2;
+  };
+  // With sizes: |d_a| + R |s_a - s_a0|/2 < R skin s_a0/2 for every a bounds what a pair (a, b) can
+  // have closed in on its support, |d_a| + |d_b| + R |s_ab - s_ab0|, by R skin s_ab0. A NaN
+  // position also triggers a rebuild, which then reports it.
+  const double* s0 = size ? anchor_size_.data() : nullptr;
+  const double half_R = 0.5 * support_radius_, limit2 = max_shift_ * max_shift_;
+  int moved = 0;
+#pragma omp parallel for reduction(| : moved) if (n > kParallelMin)
+  for (Index i = 0; i < n; ++i) {
+    const bool inside = size ? std::sqrt(shift2(i)) + half_R * std::abs(size[i] - s0[i]) < max_shift_ * s0[i]
+                             : shift2(i) < limit2;
+    if (!inside) moved |= 1;
   }
   return moved != 0;
 }

@@ -2042,6 +2042,42 @@ class Simulation final : public SimulationBase {
     return 0.5 * J * particles_.gamma[a] * shock_[kShockHeat * particles_.size() + a] / particles_.temperature[a];
   }
 
+  /// What the pair viscosity (sph.shock_capturing) of a force pass reads; with it on, the pass's
+  /// field D (out[D]) receives the heating sums. Null pointers when off.
+  struct ShockPass {
+    bool on = false;
+    const double* alpha = nullptr;
+    const double* ws = nullptr;   ///< (e+P)/sigma*^2
+    const double* vel = nullptr;  ///< dx/dtau, from the density pass of this state
+    const double* uh[3] = {nullptr, nullptr, nullptr};
+  };
+  ShockPass shock_pass(const double* y, const double* dydt, double** out) {
+    ShockPass sp;
+    sp.on = shock_on_;
+    if (!sp.on) return sp;
+    const StateLayout& L = particles_.layout;
+    const Index n = particles_.size();
+    sp.alpha = shock_.data();
+    sp.ws = shock_.data() + 2 * n;
+    sp.vel = L.position(dydt, 0);
+    for (int k = 0; k < D; ++k) sp.uh[k] = L.u(y, k);
+    out[D] = shock_.data() + kShockHeat * n;
+    return sp;
+  }
+  /// The pair viscosity Pi_ab of the pair (a, b) (gt: the tetrad kernel gradient), its heat shared
+  /// by enthalpy (a takes ws_a/(ws_a + ws_b): into heat, b the rest: into acc[D][b]) and the pair's
+  /// signal speed into row_signal.
+  double shock_pair(const ShockPass& sp, Index a, Index b, const double* dx, const double* gt, double tau, double nua,
+                    double nub, const PairSums* acc, double& heat, double& row_signal) const {
+    double vg, conduct, signal;
+    const double Pi = pair_dissipation(a, b, dx, gt, tau, sp.vel, sp.uh, vg, conduct, signal);
+    row_signal = std::max(row_signal, signal);
+    const double share = 2.0 * Pi * vg / (sp.ws[a] + sp.ws[b]);
+    heat += nub * (share * sp.ws[a] + conduct);
+    acc[D][b] += nua * (share * sp.ws[b] - conduct);
+    return Pi;
+  }
+
   /// (grad P)_a / sigma*_a = sum_b nu_b (P_a/sigma*_a^2 + P_b/sigma*_b^2) grad_a W_ab (pair pass 2,
   /// with the kernel gradients stored by the density pass of the same state); with shock capturing
   /// the pair viscosity Pi_ab joins the pair's pressure term and its heating sum is accumulated.
@@ -2060,13 +2096,8 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
     const std::uint8_t* skip = rows_to_skip();
-    const bool shock = shock_on_;
-    const double* alpha = shock ? shock_.data() : nullptr;
-    const double* ws = shock ? shock_.data() + 2 * n : nullptr;  // (e+P)/sigma*^2
-    const double* vel = L.position(dydt, 0);  // dx/dtau, from the density pass of this state
-    const double* uh[3];
-    for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
-    if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
+    const ShockPass sp = shock_pass(y, dydt, out);
+    const bool shock = sp.on;
     const double inv_tau = 1.0 / tau;
     symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
@@ -2083,16 +2114,10 @@ class Simulation final : public SimulationBase {
           for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
           Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);  // stored by the density pass
           double qq = qa + q[b];
-          if (shock && alpha[a] + alpha[b] > 0.0) {
-            double gt[D], vg;
+          if (shock && sp.alpha[a] + sp.alpha[b] > 0.0) {
+            double gt[D];
             for (int k = 0; k < D; ++k) gt[k] = k == kEta ? grad[k] * inv_tau : grad[k];
-            double conduct, signal;
-            const double Pi = pair_dissipation(a, b, dx, gt, tau, vel, uh, vg, conduct, signal);
-            row_signal = std::max(row_signal, signal);
-            qq += Pi;
-            const double share = 2.0 * Pi * vg / (ws[a] + ws[b]);  // a takes ws_a/(ws_a + ws_b) of the heat
-            heat += nu[b] * (share * ws[a] + conduct);
-            acc[D][b] += nua * (share * ws[b] - conduct);
+            qq += shock_pair(sp, a, b, dx, gt, tau, nua, nu[b], acc, heat, row_signal);
           }
           const double c = nu[b] * qq, cb = nua * qq;
           for (int k = 0; k < D; ++k) {
@@ -2126,13 +2151,8 @@ class Simulation final : public SimulationBase {
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // acc_a^i += nu_b (Z_a + Z_b)^{ji} grad_j, acc_b^i -= nu_a (Z_a + Z_b)^{ji} grad_j
     const std::uint8_t* skip = rows_to_skip();
-    const bool shock = shock_on_;
-    const double* alpha = shock ? shock_.data() : nullptr;
-    const double* ws = shock ? shock_.data() + 2 * n : nullptr;  // (e+P)/sigma*^2
-    const double* vel = L.position(dydt, 0);  // dx/dtau, from the density pass of this state
-    const double* uh[3];
-    for (int k = 0; k < D; ++k) uh[k] = L.u(y, k);
-    if (shock) out[D] = shock_.data() + kShockHeat * n;  // the heating sums
+    const ShockPass sp = shock_pass(y, dydt, out);
+    const bool shock = sp.on;
     symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, const PairSums* acc) {
       for (Index a = lo; a < hi; ++a) {
         if (skip && skip[a]) continue;
@@ -2156,14 +2176,9 @@ class Simulation final : public SimulationBase {
             for (int j = 0; j < D; ++j)
               for (int i = 0; i < D; ++i) f[i] += grad[j] * (Za[j * D + i] + Z[(j * D + i) * n + b]);
             const double nub = nu[b];
-            if (shock && alpha[a] + alpha[b] > 0.0) {  // the pair viscosity: an isotropic pair pressure
-              double vg, conduct, signal;
-              const double Pi = pair_dissipation(a, b, dx, grad, tau, vel, uh, vg, conduct, signal);
-              row_signal = std::max(row_signal, signal);
+            if (shock && sp.alpha[a] + sp.alpha[b] > 0.0) {  // the pair viscosity: an isotropic pair pressure
+              const double Pi = shock_pair(sp, a, b, dx, grad, tau, nua, nub, acc, heat, row_signal);
               for (int i = 0; i < D; ++i) f[i] += Pi * grad[i];
-              const double share = 2.0 * Pi * vg / (ws[a] + ws[b]);  // a takes ws_a/(ws_a + ws_b) of the heat
-              heat += nub * (share * ws[a] + conduct);
-              acc[D][b] += nua * (share * ws[b] - conduct);
             }
             for (int i = 0; i < D; ++i) {
               sum[i] += nub * f[i];

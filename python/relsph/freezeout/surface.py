@@ -416,47 +416,12 @@ def read_surface(path: str | Path) -> Surface:
         arrays: dict[str, np.ndarray] = {}
         units: dict[str, str] = {}
         for name, ncol in DATASET_COLUMNS.items():
-            where = f"{p}: {GROUP}/{name}"
             if name not in g or not isinstance(g[name], h5py.Dataset):
-                raise FreezeoutError(f"{where}: missing dataset")
-            ds = g[name]
-            if "units" not in ds.attrs:
-                raise FreezeoutError(f"{where}: missing attribute 'units'")
-            unit = _attr(ds.attrs["units"])
-            if not isinstance(unit, str):
-                raise FreezeoutError(f"{where}: attribute units must be a string, got {unit!r}")
-            why = _check_units(name, unit)
-            if why is not None:
-                raise FreezeoutError(f"{where}: units '{unit}': {why}")
-            units[name] = unit
-            if ds.dtype.kind not in "fiu":
-                raise FreezeoutError(f"{where}: must be numeric, got dtype {ds.dtype}")
-            arr = np.asarray(ds[()], dtype=np.float64)
-            if ncol > 1 and arr.ndim == 1 and arr.size == 0:
-                arr = arr.reshape(0, ncol)
-            arrays[name] = arr
+                raise FreezeoutError(f"{p}: {GROUP}/{name}: missing dataset")
+            arrays[name], units[name] = _read_dataset(g, name, ncol, f"{p}: {GROUP}/{name}")
         for name, ncol in OPTIONAL_COLUMNS.items():
-            if name not in g:
-                continue  # a surface without it (no diffusion, or written before it existed)
-            where = f"{p}: {GROUP}/{name}"
-            ds = g[name]
-            if not isinstance(ds, h5py.Dataset):
-                raise FreezeoutError(f"{where}: not a dataset")
-            if "units" not in ds.attrs:
-                raise FreezeoutError(f"{where}: missing attribute 'units'")
-            unit = _attr(ds.attrs["units"])
-            if not isinstance(unit, str):
-                raise FreezeoutError(f"{where}: attribute units must be a string, got {unit!r}")
-            why = _check_units(name, unit)
-            if why is not None:
-                raise FreezeoutError(f"{where}: units '{unit}': {why}")
-            units[name] = unit
-            if ds.dtype.kind not in "fiu":
-                raise FreezeoutError(f"{where}: must be numeric, got dtype {ds.dtype}")
-            arr = np.asarray(ds[()], dtype=np.float64)
-            if arr.ndim == 1 and arr.size == 0:
-                arr = arr.reshape(0, ncol)
-            arrays[name] = arr
+            if name in g:  # absent: no diffusion, or a surface written before it existed
+                arrays[name], units[name] = _read_dataset(g, name, ncol, f"{p}: {GROUP}/{name}")
     try:
         return Surface(coordinates=attrs["coordinates"], dimension=dimension,
                        criterion=attrs["criterion"], value=value, units=units,
@@ -465,6 +430,28 @@ def read_surface(path: str | Path) -> Surface:
         raise
     except (TypeError, ValueError) as exc:  # pragma: no cover - defensive
         raise FreezeoutError(f"{p}: {GROUP}: {exc}") from None
+
+
+def _read_dataset(group: Any, name: str, ncol: int, where: str) -> tuple[np.ndarray, str]:
+    """One dataset of the freezeout group, checked: a numeric dataset with a units attribute of the
+    right kind; an empty one gets its columns. Returns (values as float64, units)."""
+    ds = group[name]
+    if not isinstance(ds, h5py.Dataset):
+        raise FreezeoutError(f"{where}: not a dataset")
+    if "units" not in ds.attrs:
+        raise FreezeoutError(f"{where}: missing attribute 'units'")
+    unit = _attr(ds.attrs["units"])
+    if not isinstance(unit, str):
+        raise FreezeoutError(f"{where}: attribute units must be a string, got {unit!r}")
+    why = _check_units(name, unit)
+    if why is not None:
+        raise FreezeoutError(f"{where}: units '{unit}': {why}")
+    if ds.dtype.kind not in "fiu":
+        raise FreezeoutError(f"{where}: must be numeric, got dtype {ds.dtype}")
+    arr = np.asarray(ds[()], dtype=np.float64)
+    if ncol > 1 and arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, ncol)
+    return arr, unit
 
 
 def write_surface(surface: Surface, path: str | Path, *, overwrite: bool = False) -> Path:
