@@ -6,8 +6,9 @@ Cases: "lumpy", the b = 10 fm event of tests/physics/test_stress.py (trento_even
 ideal, (2+1)D Milne, grid step 0.4 fm, h = 0.8 fm) frozen out at T = 0.15 GeV; with --realistic
 also input/trento_event.yaml (the event its header names is made into a temporary folder with
 `relsph generate`, never into the repository). Each run is a fresh process with
-OMP_NUM_THREADS=1; the variants (VARIANTS: fixed h, the default adaptive h with growth_start 2,
-growth_start 1 without and with the regulator at max_inverse_reynolds 3) alternate (interleaved,
+OMP_NUM_THREADS=1; the variants (VARIANTS: fixed h, adaptive h with growth_start 2, each with
+freezeout.isolation live and all, growth_start 1 without and with the regulator at
+max_inverse_reynolds 3) alternate (interleaved,
 --repeat times each), so that the load of the shared machine hits all alike; the CPU seconds
 are the medians.
 
@@ -78,19 +79,24 @@ def realistic_config(folder: Path) -> dict:
     return cfg
 
 
-#: name -> (sph.adaptive_h, hydro.regulator.max_inverse_reynolds or None)
-VARIANTS: dict[str, tuple[dict, float | None]] = {
-    "fixed": ({"enabled": False}, None),
-    "adaptive (default, growth_start 2)": ({"enabled": True, "growth_start": 2.0}, None),
-    "adaptive, growth_start 1": ({"enabled": True, "growth_start": 1.0}, None),
-    "adaptive, growth_start 1, regulator 3": ({"enabled": True, "growth_start": 1.0}, 3.0),
+#: name -> (sph.adaptive_h, hydro.regulator.max_inverse_reynolds or None, freezeout.isolation)
+VARIANTS: dict[str, tuple[dict, float | None, str]] = {
+    "fixed": ({"enabled": False}, None, "live"),
+    "fixed, isolation all": ({"enabled": False}, None, "all"),
+    "adaptive, growth_start 2": ({"enabled": True, "growth_start": 2.0}, None, "live"),
+    "adaptive, growth_start 2, isolation all (input/trento_event.yaml)": ({"enabled": True, "growth_start": 2.0}, None, "all"),
+    "adaptive, growth_start 1": ({"enabled": True, "growth_start": 1.0}, None, "live"),
+    "adaptive, growth_start 1, regulator 3": ({"enabled": True, "growth_start": 1.0}, 3.0, "live"),
 }
 
 
 def run(cfg: dict, variant: str, out: Path) -> dict:
     cfg = json.loads(json.dumps(cfg))
-    adaptive_h, regulator = VARIANTS[variant]
+    adaptive_h, regulator, isolation = VARIANTS[variant]
     cfg.setdefault("sph", {})["adaptive_h"] = adaptive_h
+    cfg["freezeout"]["isolation"] = isolation
+    if regulator is not None and "shear" not in cfg.get("hydro", {}):
+        return {"status": "skipped", "error": "the regulator needs a viscous run"}
     if regulator is not None:
         cfg.setdefault("hydro", {}).setdefault("regulator", {})["max_inverse_reynolds"] = regulator
     env = {**os.environ, "OMP_NUM_THREADS": "1"}

@@ -9,9 +9,9 @@
 # viscous entropy production measured below; relsph.analysis.calibration.energy_normalisation).
 # Measured at 24.36 (benchmarks/adaptive_h.py --realistic, one thread, 2026-12-24; docs/performance.md,
 # "Adaptive smoothing lengths"): 2670 particles, status ok, every particle frozen out;
-#   with sph.adaptive_h (as below): 612 steps to tau = 12.43 fm/c, CPU 27 s, energy + longitudinal
-#   work +5.6e-4, entropy +29.6 %, surface 2109 elements, 117 (5.5 %) isolated, hottest 0.1525 GeV
-#   (1.7 % above the threshold);
+#   as below (sph.adaptive_h, freezeout.isolation all): 616 steps to tau = 12.53 fm/c, CPU 30 s,
+#   energy + longitudinal work +5.6e-4, entropy +29.6 %, surface 2109 elements, none isolated,
+#   hottest 0.1500 GeV (with isolation live: 117 (5.5 %) isolated, hottest 0.1525 GeV);
 #   with a fixed h (sph.adaptive_h.enabled false): 367 steps to 10.67 fm/c, CPU 15 s, +7.6e-5,
 #   1273 (60 %) isolated, hottest 0.207 GeV (49 % of the elements > 3 % above the threshold).
 # (The earlier normalisation 29.8, initial dS/deta 13790, gave dS/deta 17785 at the end, +29.0 %:
@@ -37,6 +37,7 @@ hydro:
   initial: auto                  # = analytic: pi from free streaming (the Navier-Stokes start fails today)
 freezeout:
   temperature: 0.15              # GeV
+  isolation: all                 # frozen-out neighbours still count as fluid: hot particles go on until they cross
   stop_when_frozen: true
 time:
   tau_end: 30.0                  # fm/c; the run ends earlier, once every particle froze out

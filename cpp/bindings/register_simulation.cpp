@@ -223,7 +223,8 @@ void register_simulation(py::module_& m) {
       .def_readwrite("criterion", &FreezeoutSettings::criterion)
       .def_readwrite("value", &FreezeoutSettings::value)
       .def_readwrite("skip_dead", &FreezeoutSettings::skip_dead)
-      .def_readwrite("stop_when_frozen", &FreezeoutSettings::stop_when_frozen);
+      .def_readwrite("stop_when_frozen", &FreezeoutSettings::stop_when_frozen)
+      .def_readwrite("isolation", &FreezeoutSettings::isolation);
   py::class_<Settings>(m, "Settings",
                        "Engine settings, nested like the configuration's sections (fm, fm/c, GeV); the table of fields, "
                        "units and configuration keys is python/relsph/schema.py.")

@@ -215,6 +215,8 @@ void check_common(const Settings& s) {
   else if (!std::isfinite(s.tau0)) throw Error("initial_conditions.tau0 must be finite");
   check_nonnegative("hydro.regulator.max_inverse_reynolds", s.hydro.regulator.max_inverse_reynolds);
   FreezeoutCriterion::parse(s.freezeout.criterion, s.freezeout.value);
+  if (s.freezeout.isolation != "live" && s.freezeout.isolation != "all")
+    throw Error("freezeout.isolation must be live or all, got '" + s.freezeout.isolation + "'");
   check_nonnegative("hydro.regulator.max_bulk_inverse_reynolds", s.hydro.regulator.max_bulk_inverse_reynolds);
   if (!(s.hydro.navier_stokes_bound >= 0.0 && s.hydro.navier_stokes_bound <= 1.0))
     throw Error("hydro.navier_stokes_bound must be in [0, 1] (0 = unbounded), got " +

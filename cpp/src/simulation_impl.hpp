@@ -80,6 +80,7 @@ class Simulation final : public SimulationBase {
     s_lo_ = settings.sph.adaptive_h.h_min;
     s_hi_ = settings.sph.adaptive_h.h_max;
     s_start_ = std::pow(settings.sph.adaptive_h.growth_start, 1.0 / D);
+    isolation_all_ = settings.freezeout.isolation == "all";
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
     diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
@@ -2620,7 +2621,10 @@ class Simulation final : public SimulationBase {
       // kernel's density, cooling only as tau^(-1/3)). It is frozen out where it is; v-USPhydro
       // and CCAKE do the same with particles that have no neighbour left.
       const double w0a = adaptive_ ? self_weight(a) : w0;  // the particle's own W(0; h_a)
-      const bool isolated = have_live ? live_weight_[a] < P.weight[a] * w0a : P.sigma_star[a] <= P.weight[a] * w0a;
+      // freezeout.isolation: the other unfrozen particles (live) or all others weigh less than a
+      const bool isolated = isolation_all_      ? P.sigma_star[a] - P.weight[a] * w0a < P.weight[a] * w0a
+                            : have_live ? live_weight_[a] < P.weight[a] * w0a
+                                        : P.sigma_star[a] <= P.weight[a] * w0a;
       if (now[0] > Xf && !isolated) {
         store_record(a, now);
         continue;
@@ -3136,6 +3140,7 @@ class Simulation final : public SimulationBase {
   bool adaptive_ = false;             ///< sph.adaptive_h.enabled
   double s_lo_ = 0.5, s_hi_ = 4.0;    ///< sph.adaptive_h.h_min, h_max
   double s_start_ = 1.0;              ///< sph.adaptive_h.growth_start^(1/D)
+  bool isolation_all_ = false;        ///< freezeout.isolation all
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change

@@ -689,6 +689,7 @@ class FreezeoutSettings:
     Engine settings of the freezeout section.
     """
     criterion: str
+    isolation: str
     skip_dead: bool
     stop_when_frozen: bool
     def __init__(self) -> None:

@@ -520,6 +520,11 @@ class FreezeoutConfig(_Section):
         description="end the run once every particle has frozen out (before time.tau_end; the last "
         "snapshot is written then)",
     )
+    isolation: Literal["live", "all"] = Field(
+        "live",
+        description="a particle above the threshold freezes out isolated when the other unfrozen (live) "
+        "or all other particles in its kernel weigh less than itself",
+    )
 
     @model_validator(mode="after")
     def _one_criterion(self) -> "FreezeoutConfig":

@@ -163,6 +163,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
                 "stop evolving frozen-out particles with no live particle within reach"),
     EngineField("freezeout.stop_when_frozen", "freezeout.stop_when_frozen", "",
                 "end the run once every particle has frozen out"),
+    EngineField("freezeout.isolation", "freezeout.isolation", "",
+                "isolated when the other live (or all other) particles weigh less than the particle"),
 )
 
 

@@ -98,11 +98,12 @@ def test_example_full_length(path: Path, tmp_path: Path) -> None:
     # only to the unfrozen medium)
     assert abs(total[-1] / total[0] - 1) < (7e-2 if path.stem == "dijet_gubser" else 1e-2)
     if path.stem == "trento_event":
-        # the surface of the realistic event with sph.adaptive_h (docs/performance.md, "Adaptive
-        # smoothing lengths"): measured 117 of 2109 elements isolated (5.5 %; 60 % with fixed h),
-        # the hottest at 0.1525 GeV (0.207 with fixed h), energy + work +5.6e-4
+        # the surface of the realistic event with sph.adaptive_h and freezeout.isolation all
+        # (docs/performance.md, "Adaptive smoothing lengths"): measured none of 2109 elements
+        # isolated (60 % with fixed h and isolation live), the hottest at 0.1500 GeV (0.207 with
+        # fixed h), energy + work +5.6e-4
         with h5py.File(tmp_path / "out.h5", "r") as f:
             T = f["freezeout/temperature"][()]
-        assert result.isolated / T.size < 0.08
+        assert result.isolated / T.size <= 0.01
         assert T.max() < 1.03 * cfg.freezeout.temperature
         assert abs(total[-1] / total[0] - 1) < 1e-3

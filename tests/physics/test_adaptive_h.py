@@ -246,6 +246,45 @@ def test_lumpy_event_freezes_out_resolved(tmp_path: Path) -> None:
     assert abs(fixed["energy"]) < 2e-3 and abs(adapt["energy"]) < 3e-3
 
 
+@pytest.mark.slow
+def test_isolation_all_lets_hot_particles_cross(tmp_path: Path) -> None:
+    """freezeout.isolation all: a particle above the threshold freezes out isolated only when every
+    other particle in its kernel, frozen ones included (they are still evolved), weighs less than
+    itself; with live only the unfrozen ones count. The central event with adaptive h
+    (growth_start 2), ideal, to full freeze-out. Measured: live 5.6 % isolated, hottest 0.1654 GeV;
+    all 0 isolated, hottest 0.1500 GeV (every element a crossing of the threshold); energy + work
+    +2.6e-3 and +2.7e-3 (ideal, no grad-h terms)."""
+    event, step, extent = central_event(tmp_path)
+    numbers = {}
+    for isolation in ("live", "all"):
+        cfg = trento_run(event, 30.0)
+        cfg["initial_conditions"].update(grid_spacing=step, grid_max=extent)
+        cfg["freezeout"] = {"temperature": 0.15, "stop_when_frozen": True, "isolation": isolation}
+        cfg["output"]["times"] = [1.0]
+        run = run_config(adaptive(cfg, growth_start=2.0), tmp_path / f"event_{isolation}.h5")
+        assert run.result.status == "ok" and run.result.frozen_out
+        numbers[isolation] = surface_numbers(run)
+    live, every = numbers["live"], numbers["all"]
+    assert live["isolated"] > 0.005
+    assert every["isolated"] == 0.0
+    assert every["hottest"] < 1.001 * 0.15 < live["hottest"]
+    assert abs(every["energy"]) < 3e-3
+
+
+def test_isolation_is_validated() -> None:
+    from relsph import _core
+    from relsph.config import ConfigError, config_from_dict
+
+    cfg = blob(False)
+    cfg["freezeout"] = {"temperature": 0.15, "isolation": "some"}
+    with pytest.raises(ConfigError, match="freezeout.isolation"):
+        config_from_dict(cfg)
+    s = _core.Settings()
+    s.dimension, s.coordinates, s.freezeout.isolation = 2, "cartesian", "some"
+    with pytest.raises(_core.EngineError, match=r"^relsph: engine: freezeout.isolation must be live or all, got 'some'$"):
+        _core.Simulation(s)
+
+
 def test_adaptive_runs_are_thread_independent(tmp_path: Path) -> None:
     """1 and 2 threads give the same bits with adaptive h (the variable-support list and pair
     passes keep the chunked, thread-count-free sums)."""

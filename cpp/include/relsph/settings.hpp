@@ -129,6 +129,10 @@ struct FreezeoutSettings {
   bool skip_dead = false;
   /// End the run (advance() returns early) once every particle has frozen out.
   bool stop_when_frozen = false;
+  /// A particle above the threshold freezes out "isolated" when the other particles in its kernel
+  /// weigh less than itself: "live" counts the unfrozen ones only, "all" every one (frozen ones
+  /// are still evolved as fluid unless dead).
+  std::string isolation = "live";
 };
 
 struct Settings {
