@@ -37,21 +37,13 @@ from relsph.freezeout import (
     write_iss,
     write_surface,
 )
-from relsph.freezeout.surface import tensor_to_triangle, triangle_to_tensor
+from relsph.freezeout.surface import CANONICAL_UNITS, tensor_to_triangle, triangle_to_tensor
 
 M_PION = 0.13957  # GeV, charged pion
 T_FO = 0.15  # GeV
 
-UNITS = {
-    "dsigma": "fm^3",
-    "u": "1",
-    "temperature": "GeV",
-    "chemical_potential": "GeV",
-    "energy_density": "GeV/fm^3",
-    "pressure": "GeV/fm^3",
-    "shear_stress": "GeV/fm^3",
-    "bulk_pressure": "GeV/fm^3",
-}
+# the units write_surface writes, for the datasets these surfaces have (no diffusion)
+UNITS = {k: v for k, v in CANONICAL_UNITS.items() if k != "diffusion_current"}
 
 
 # ------------------------------------------------------------------------------------------

@@ -60,11 +60,9 @@ def viscous_cartesian(dt: float, skip_dead: bool) -> Any:
     return s
 
 
-def cluster_simulation(skip_dead: bool, u_cold: float = 0.3) -> Any:
-    """(2+1)D Cartesian, h = 0.2 fm: a hot square (T = 0.3 GeV, |x|, |y| <= 1 fm) and, 2 fm away,
-    a cold one (T = 0.1 GeV, below T_fo = 0.15 GeV; x in [3, 4] fm) moving away at u^x = u_cold;
-    eta/s = 0.2 from pi = 0, fixed dt = 0.02 fm/c."""
-    sim = _core.Simulation(viscous_cartesian(0.02, skip_dead))
+def initialise_squares(sim: Any, u_cold: float) -> int:
+    """The hot square (T = 0.3 GeV, |x|, |y| <= 1 fm) and the cold one (T = 0.1 GeV, x in
+    [3, 4] fm) moving at u^x = u_cold, 0.1 fm apart; returns the number of hot particles."""
     hot = np.arange(-1.0, 1.0 + 1e-9, 0.1)
     cold = np.arange(3.0, 4.0 + 1e-9, 0.1)
     parts = [np.column_stack([a.ravel(), b.ravel()]) for a, b in
@@ -75,6 +73,15 @@ def cluster_simulation(skip_dead: bool, u_cold: float = 0.3) -> Any:
     vel[n_hot:, 0] = u_cold
     T = np.where(np.arange(len(pos)) < n_hot, 0.3, 0.1)
     sim.initialise(pos, vel, np.full(len(pos), 0.01), "temperature", T)
+    return n_hot
+
+
+def cluster_simulation(skip_dead: bool, u_cold: float = 0.3) -> Any:
+    """(2+1)D Cartesian, h = 0.2 fm: a hot square (T = 0.3 GeV, |x|, |y| <= 1 fm) and, 2 fm away,
+    a cold one (T = 0.1 GeV, below T_fo = 0.15 GeV; x in [3, 4] fm) moving away at u^x = u_cold;
+    eta/s = 0.2 from pi = 0, fixed dt = 0.02 fm/c."""
+    sim = _core.Simulation(viscous_cartesian(0.02, skip_dead))
+    n_hot = initialise_squares(sim, u_cold)
     return sim, n_hot
 
 
@@ -143,16 +150,7 @@ def approaching_clusters(eos: Any) -> tuple[Any, int]:
     s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
     s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, True
     sim = _core.Simulation(s, eos) if eos is not None else _core.Simulation(s)
-    hot = np.arange(-1.0, 1.0 + 1e-9, 0.1)
-    cold = np.arange(3.0, 4.0 + 1e-9, 0.1)
-    parts = [np.column_stack([a.ravel(), b.ravel()]) for a, b in
-             (np.meshgrid(hot, hot, indexing="ij"), np.meshgrid(cold, hot, indexing="ij"))]  # fmt: skip
-    pos = np.vstack(parts)
-    n_hot = len(parts[0])
-    vel = np.zeros_like(pos)
-    vel[n_hot:, 0] = -0.6
-    T = np.where(np.arange(len(pos)) < n_hot, 0.3, 0.1)
-    sim.initialise(pos, vel, np.full(len(pos), 0.01), "temperature", T)
+    n_hot = initialise_squares(sim, -0.6)
     return sim, n_hot
 
 
