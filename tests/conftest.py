@@ -8,6 +8,14 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Property tests draw the same examples on every machine and every run (derandomize), keep no
+# example database in the working tree, and are not failed for speed: a slower machine must see
+# exactly the suite this one passes.
+settings.register_profile("relsph", derandomize=True, database=None, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("relsph")
 
 # The layers: unit (seconds, no evolution beyond a few steps), physics (runs against analytic
 # solutions and stress states), io (files, CLI, exports, ensembles), examples (the shipped

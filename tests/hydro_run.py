@@ -12,6 +12,12 @@ import h5py
 import numpy as np
 
 
+#: Seconds after which a subprocess of a test counts as hung. A guard against hangs, not a
+#: measurement: generous enough for a machine several times slower than this one under load
+#: (performance claims live in benchmarks/).
+HANG_GUARD_S = 900
+
+
 def cli_env(**extra: str) -> dict[str, str]:
     """The environment of a CLI subprocess, read when the subprocess starts, so that it carries the
     session's cache and temporary folders (conftest.py sets them after the test modules are

@@ -1,4 +1,6 @@
 // The physics-free Runge-Kutta stepper, driven from Python (used by the order-of-accuracy test).
+#include <algorithm>
+
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>

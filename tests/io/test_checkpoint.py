@@ -16,6 +16,7 @@ import yaml
 
 from relsph import _core
 from relsph.checkpoint import checkpoint_path
+from hydro_run import HANG_GUARD_S
 
 ONE_THREAD = {"threads": 1}
 
@@ -48,7 +49,7 @@ def run_cli(config: Path, *args: str, prelude: str = "") -> subprocess.Completed
     """``relsph run CONFIG ARGS`` in a fresh interpreter; ``prelude`` runs first (to plant a kill)."""
     script = f"import sys\n{prelude}\nfrom relsph import cli\nsys.exit(cli.main(['run', {str(config)!r}, *{list(args)!r}]))\n"
     return subprocess.run([sys.executable, "-c", script], cwd=config.parent, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=HANG_GUARD_S)
 
 
 # after the N-th checkpoint is written (or while the N-th is written), the process kills itself

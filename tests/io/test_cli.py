@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from relsph.output import read_output
+from hydro_run import HANG_GUARD_S
 
 INPUT = Path(__file__).resolve().parents[2] / "input"
 
@@ -22,7 +23,7 @@ def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         cwd=cwd,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
 
 
@@ -147,7 +148,7 @@ def test_progress_on_forced(tmp_path: Path) -> None:
         [sys.executable, "-m", "relsph", "run", str(path), "--set", "output.progress=on"],
         cwd=tmp_path,
         capture_output=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
     assert proc.returncode == 0
     err = proc.stderr.decode()
@@ -188,7 +189,7 @@ _core.Simulation = Failing
 sys.exit(cli.main(["run", {str(path)!r}]))
 """
     proc = subprocess.run(
-        [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S
     )
     line = assert_one_line_error(proc, 1)
     engine = "relsph: engine: non-finite position of particle 3 at tau = 0.61 fm/c"

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import yaml
 
-from hydro_run import cli_env
+from hydro_run import HANG_GUARD_S, cli_env
 from relsph.freezeout import (
     ISS_DEFAULT_PARAMETERS,
     SMASH_COLUMNS,
@@ -67,7 +67,7 @@ CHARGED_CONFIG = {"eos": {"type": "conformal", "c": 4.6332309550, "T0": 0.2,
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=120, env=cli_env(PATH="/usr/bin:/bin"))
+                          text=True, timeout=HANG_GUARD_S, env=cli_env(PATH="/usr/bin:/bin"))
 
 
 def _one_line_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> None:

@@ -19,7 +19,7 @@ import yaml
 from relsph import _core
 from relsph.failure import LastGood, classify, kernel_neighbours
 from relsph.output import read_output
-from hydro_run import cli_env
+from hydro_run import HANG_GUARD_S, cli_env
 from test_reliability import one_line_error, tiny
 from scenes import VISCOUS, trento_event, trento_run
 
@@ -29,7 +29,7 @@ def run_cli(cfg: dict[str, Any], tmp_path: Path, name: str) -> tuple[str, dict[s
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     proc = subprocess.run(
         [sys.executable, "-m", "relsph", "run", str(path), "-o", f"{name}.h5"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120, env=cli_env(),
+        cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env(),
     )  # fmt: skip
     line = one_line_error(proc, 1, "relsph: engine: ", f"group failure) are in {name}.h5")
     return line, read_output(tmp_path / f"{name}.h5")

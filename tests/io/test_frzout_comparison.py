@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydro_run import cli_env, run_config
+from hydro_run import HANG_GUARD_S, cli_env, run_config
 from relsph.freezeout import Surface, dN_dy, read_surface, spectrum, write_frzout
 
 T_FO = 0.15
@@ -80,7 +80,7 @@ def _frzout_runner() -> list[str] | None:
     other = os.environ.get("RELSPH_FRZOUT_PYTHON")
     if other:
         probe = subprocess.run([other, "-c", "import frzout"], capture_output=True, text=True,
-                               timeout=120, env=cli_env())
+                               timeout=HANG_GUARD_S, env=cli_env())
         assert probe.returncode == 0, f"RELSPH_FRZOUT_PYTHON={other} cannot import frzout:\n{probe.stderr}"
         return [other]
     return None

@@ -4,10 +4,10 @@ and bad inputs that used to end in tracebacks or silent "ok" runs give one-line 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -15,15 +15,30 @@ import h5py
 import pytest
 import yaml
 
-from hydro_run import cli_env
+from hydro_run import HANG_GUARD_S, cli_env
 from relsph.config import config_from_dict
 from relsph.output import OutputError, OutputLock, OutputWriter, read_output
 from relsph.run import RunError, _cores, run_simulation
 
 def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=120, env=cli_env()
+        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env()
     )
+
+
+def wait_for_tau(proc: subprocess.Popen[bytes], tau: float) -> bytes:
+    """Read the progress bar of a running ``relsph run`` (output.progress: on) from its stderr
+    until it shows tau >= ``tau``; the bytes read. Waits on the run itself, not on the clock, so
+    that a slower or faster machine signals it at the same point of the evolution."""
+    assert proc.stderr is not None
+    seen = b""
+    while True:
+        chunk = os.read(proc.stderr.fileno(), 4096)
+        assert chunk, f"the run ended before tau = {tau}: {seen.decode()}"
+        seen += chunk
+        shown = re.findall(rb"tau=([0-9.]+)/", seen)
+        if shown and float(shown[-1]) >= tau:
+            return seen
 
 
 def one_line_error(proc: subprocess.CompletedProcess[str], code: int, *fragments: str) -> str:
@@ -133,26 +148,26 @@ def test_second_run_on_a_locked_name_is_refused_and_touches_nothing(tmp_path: Pa
 def test_two_concurrent_cli_runs(tmp_path: Path) -> None:
     """Two real processes on one name: the second is refused at once and writes nothing; the
     first (stopped by SIGTERM once the second is done) leaves a readable file."""
-    data = tiny("same.h5", tau_end=3.0, dt=0.0001)
-    data["initial_conditions"]["extent"] = 2.0  # ~30 s of work: still running when the second comes
+    # tau_end far beyond what any machine reaches before the SIGTERM: still running when the
+    # second comes, however fast the machine
+    data = tiny("same.h5", tau_end=100.0, dt=0.0001)
+    data["initial_conditions"]["extent"] = 2.0
+    data["output"]["progress"] = "on"
     write_yaml(tmp_path / "c.yaml", data)
     first = subprocess.Popen(
-        [sys.executable, "-m", "relsph", "run", "c.yaml", "-q"], cwd=tmp_path, env=cli_env(),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [sys.executable, "-m", "relsph", "run", "c.yaml"], cwd=tmp_path, env=cli_env(),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
     try:
-        deadline = time.monotonic() + 60
-        while not list(tmp_path.glob(".same.h5.tmp-*")):
-            assert time.monotonic() < deadline and first.poll() is None
-            time.sleep(0.02)
+        wait_for_tau(first, 1.0)  # the first run holds the lock and is evolving
         second = relsph("run", "c.yaml", "-q", cwd=tmp_path)
         assert first.poll() is None  # the first was running all along
         assert not (tmp_path / "same.h5").exists()
     finally:
         first.send_signal(signal.SIGTERM)
-        out, err = first.communicate(timeout=60)
+        out, err = first.communicate(timeout=HANG_GUARD_S)
     one_line_error(second, 2, "another run is writing same.h5")
-    assert first.returncode == 143, err
+    assert first.returncode == 143, err.decode()
     result = read_output(tmp_path / "same.h5")
     assert result["run"]["status"] == "interrupted" and result["run"]["steps"] > 0
     assert leftovers(tmp_path) == []
@@ -203,30 +218,28 @@ def test_plot_out_existing_file(tmp_path: Path) -> None:
 def test_signals_end_the_run_the_same_way(tmp_path: Path, signum: int, code: int) -> None:
     """SIGTERM (batch schedulers) and SIGINT (Ctrl-C): status interrupted, the snapshots and the
     freeze-out surface so far in the file, rc = 128 + signal."""
-    data = tiny("sig.h5", tau_end=3.0, dt=0.0005)
+    data = tiny("sig.h5", tau_end=100.0, dt=0.0005)  # far beyond where the signal comes
     data["initial_conditions"]["extent"] = 2.0
     data["freezeout"] = {"temperature": 0.15}
-    data["output"]["times"] = [1.01, 1.02, 3.0]
+    data["output"]["times"] = [1.01, 1.02, 100.0]
+    data["output"]["progress"] = "on"
     write_yaml(tmp_path / "c.yaml", data)
     proc = subprocess.Popen(
         [sys.executable, "-m", "relsph", "run", "c.yaml"], cwd=tmp_path, env=cli_env(),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
-    deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".sig.h5.tmp-*")):
-        assert time.monotonic() < deadline and proc.poll() is None
-        time.sleep(0.02)
-    time.sleep(1.0)  # past the snapshots at 1.01 and 1.02, well before 3.0
+    shown = wait_for_tau(proc, 1.03)  # past the snapshots at 1.01 and 1.02
     os.kill(proc.pid, signum)
-    out, err = proc.communicate(timeout=60)
+    out, rest = proc.communicate(timeout=HANG_GUARD_S)
+    err = (shown + rest).decode()
     assert proc.returncode == code, err
     assert err.strip().splitlines()[-1] == f"relsph: interrupted by {signal.Signals(signum).name}"
-    assert "Traceback" not in err and out == ""
+    assert "Traceback" not in err and out == b""
     result = read_output(tmp_path / "sig.h5")
     assert result["run"]["status"] == "interrupted"
     taus = [s["tau"] for s in result["snapshots"]]
     assert taus[:3] == [1.0, 1.01, 1.02] and len(taus) == 3
-    assert 1.02 < 1.0 + result["run"]["steps"] * 0.0005 < 3.0
+    assert 1.02 < 1.0 + result["run"]["steps"] * 0.0005 < 100.0
     with h5py.File(tmp_path / "sig.h5") as f:
         assert f["freezeout"]["temperature"].shape[0] > 0
         assert abs(f["freezeout"]["temperature"][()] - 0.15).max() < 1e-3
@@ -310,16 +323,19 @@ def test_huge_particle_count_is_refused_before_allocating(tmp_path: Path) -> Non
     data = tiny()
     data["initial_conditions"]["spacing"] = 1e-4  # 20001^2 = 4e8 particles
     write_yaml(tmp_path / "c.yaml", data)
-    start = time.monotonic()
+    # the memory of a large workstation, set explicitly: the refusal must not depend on the
+    # memory of the machine that runs the test
+    env = cli_env(RELSPH_MEMORY_LIMIT=str(64 * 2**30))
     for command in ("run", "check"):
-        line = one_line_error(relsph(command, "c.yaml", cwd=tmp_path), 2, "initial_conditions.spacing: 400040001 particles need about")
-        assert "bytes per particle, docs/performance.md), more than the" in line
-    assert time.monotonic() - start < 20  # refused at once (was an _ArrayMemoryError after 39 s)
+        proc = subprocess.run([sys.executable, "-m", "relsph", command, "c.yaml"], cwd=tmp_path,
+                              capture_output=True, text=True, env=env, timeout=HANG_GUARD_S)  # fmt: skip
+        line = one_line_error(proc, 2, "initial_conditions.spacing: 400040001 particles need about")
+        assert "bytes per particle, docs/performance.md), more than the 68.7 GB of memory" in line
     assert list(tmp_path.iterdir()) == [tmp_path / "c.yaml"]
     # an explicit limit (a batch job's) counts too
     env = cli_env(RELSPH_MEMORY_LIMIT="100000")
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml", "--set", "initial_conditions.spacing=0.01"],
-                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
+                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=HANG_GUARD_S)  # fmt: skip
     assert proc.returncode == 2 and "40401 particles need about" in proc.stderr and "100 kB" in proc.stderr
 
 

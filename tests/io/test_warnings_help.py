@@ -15,7 +15,7 @@ import yaml
 from relsph.config import config_from_dict
 from relsph.output import read_output
 from relsph.run import _cores, format_summary, run_simulation
-from hydro_run import cli_env
+from hydro_run import HANG_GUARD_S, cli_env
 from test_reliability import tiny
 from scenes import VISCOUS, trento_event, trento_run
 
@@ -87,7 +87,7 @@ def test_check_counts_the_particles_of_a_file(tmp_path: Path) -> None:
     }  # fmt: skip
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(data))
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=60, env=cli_env())  # fmt: skip
+                          capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env())  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     n = int(np.count_nonzero(e > 1e-3))
     assert n == 177  # cells inside the disc of radius 1.5 fm (pi 1.5^2 / 0.2^2 = 177)

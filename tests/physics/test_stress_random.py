@@ -23,7 +23,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hydro_run import cli_env
+from hydro_run import HANG_GUARD_S, cli_env
 from relsph.cli import main
 
 # RELSPH_HYPOTHESIS_EXAMPLES overrides it for a longer local search (not derandomized away: the
@@ -209,7 +209,7 @@ def test_random_configurations_end_cleanly(tmp_path_factory: pytest.TempPathFact
 
 def relsph_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=120, env=cli_env())  # fmt: skip
+                          timeout=HANG_GUARD_S, env=cli_env())  # fmt: skip
 
 
 def test_combination_not_built_is_a_config_error(tmp_path: Path) -> None:

@@ -557,7 +557,7 @@ def test_resolved_yaml_round_trips_file_type(tmp_path: Path) -> None:
     assert back == cfg and back.sph.h == pytest.approx(0.4)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(
     spacing=st.floats(0.01, 1.0),
     h=st.one_of(st.none(), st.floats(0.01, 2.0)),

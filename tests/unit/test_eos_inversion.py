@@ -69,7 +69,7 @@ def test_round_trip_grid(families, name, entropy):
 
 
 @pytest.mark.parametrize("name", CLOSED + NUMERICAL)
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(
     T=st.floats(0.1, 0.6),
     mB=st.floats(-0.4, 0.4),

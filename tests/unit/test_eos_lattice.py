@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import math
-import time
 from fractions import Fraction
 
 import numpy as np
@@ -194,10 +193,7 @@ def test_charge_conjugation_symmetry(lattice):
 
 
 def test_table_generation(tmp_path, lattice):
-    start = time.perf_counter()
     path = generate_table(tmp_path / "table.h5")
-    elapsed = time.perf_counter() - start
-    assert elapsed < 20.0
     assert path.stat().st_size < 10e6
     d = read_table_arrays(path)
     assert d["attrs"]["format"] == "relsph-lattice-eos" and d["attrs"]["T_max_GeV"] == pytest.approx(0.8)

@@ -11,6 +11,7 @@ import pytest
 
 import relsph
 from relsph.units import HBARC
+from hydro_run import HANG_GUARD_S
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -44,7 +45,7 @@ def test_freezeout_imports_and_works_without_the_engine(tmp_path: Path) -> None:
         print("engine-free")
     """)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=60, cwd=tmp_path)
+                          timeout=HANG_GUARD_S, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["40.8055", "engine-free"]
 

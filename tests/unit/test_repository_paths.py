@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+from hydro_run import HANG_GUARD_S
 
 ROOT = Path(__file__).resolve().parents[2]
 # A string literal that starts with a machine-specific absolute folder.
@@ -61,7 +62,7 @@ def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
                MPLCONFIGDIR=str(tmp / "matplotlib"))
     for args in (["check", "c.yaml"], ["run", "c.yaml", "--quiet"], ["plot", "tiny.h5", "--out", "p.png"]):
         proc = subprocess.run([sys.executable, "-m", "relsph", *args], cwd=work, env=env,
-                              capture_output=True, text=True, timeout=300)
+                              capture_output=True, text=True, timeout=HANG_GUARD_S)
         assert proc.returncode == 0, (args, proc.stderr)
     assert not (tmp_path / "no-home").exists()
     assert {p.name for p in work.iterdir()} == {"c.yaml", "tiny.h5", "p.png"}

@@ -2,6 +2,7 @@
 /// Transport coefficients: eta/s(T), zeta/s(T), relaxation times and the second-order
 /// coefficients of the DNMR/Israel-Stewart relaxation equations (docs/physics.md §4).
 /// Internal units (units.hpp): T in 1/fm, eta and zeta in 1/fm^3, relaxation times in fm.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
