@@ -37,6 +37,11 @@
 #include "relsph/units.hpp"
 #include "relsph/viscous.hpp"
 
+#include "features/conservation_table.hpp"
+#include "features/dead_particles.hpp"
+#include "features/freezeout_tracking.hpp"
+#include "features/regulator.hpp"
+
 namespace relsph {
 namespace detail {
 
@@ -54,6 +59,11 @@ class Simulation final : public SimulationBase {
   using Kernel = KernelEvaluator<D, Coords>;
   static constexpr int kEta = Geo::eta_axis;
   static constexpr int kShear = StateLayout::kShearComponents;
+  // The feature components (features/feature.hpp) read the state through these members.
+  friend class Regulator<D, Coords, Viscous, Charged>;
+  friend class DeadParticles<D, Coords, Viscous, Charged>;
+  friend class FreezeoutTracking<D, Coords, Viscous, Charged>;
+  friend class ConservationTable<D, Coords, Viscous, Charged>;
 
  public:
   Simulation(const Settings& settings, EquationOfState eos, std::optional<ChargedEquationOfState> charged_eos,
@@ -75,12 +85,12 @@ class Simulation final : public SimulationBase {
       for (int X = 0; X < 3; ++X)
         if (c == kChargeNames[X]) charge_on_[X] = true;
     diffusion_ = Charged && settings.hydro.diffusion.on();
-    skip_dead_ = settings.freezeout.skip_dead && criterion_.enabled();
+    dead_particles_.configure(settings.freezeout.skip_dead && criterion_.enabled());
     adaptive_ = settings.sph.adaptive_h.enabled;
     s_lo_ = settings.sph.adaptive_h.h_min;
     s_hi_ = settings.sph.adaptive_h.h_max;
     s_start_ = std::pow(settings.sph.adaptive_h.growth_start, 1.0 / D);
-    isolation_all_ = settings.freezeout.isolation == "all";
+    freezeout_.configure(settings.freezeout.isolation == "all");
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
     diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
@@ -214,16 +224,11 @@ class Simulation final : public SimulationBase {
     refreshed_steps_ = -1;
     initialised_ = true;
     finished_ = false;
-    step_totals_.clear();
-    regulator_pending_.clear();
-    regulator_energy_ = revival_energy_ = 0.0;
-    revivals_ = 0;
-    frozen_count_ = 0;
-    isolated_count_ = 0;
-    elements_.clear();
-    element_diffusion_.clear();
+    conservation_table_.on_initialise();
+    regulator_.on_initialise();
+    dead_particles_.on_initialise();
     refresh(y);
-    if (criterion_.enabled()) start_freezeout(y);
+    freezeout_.on_initialise(*this, y);
   }
 
   long advance(double tau_target, long max_steps) override {
@@ -240,12 +245,8 @@ class Simulation final : public SimulationBase {
       auto choose_dt = [&](double) {
         // The first stage has just evaluated the state at tau_: look for crossings since the
         // previous step while its derived fields are at hand.
-        flush_regulator_energy();  // the state regulated at the end of the last step
-        if (criterion_.enabled()) detect_crossings(particles_.state.data());
-        if (skip_dead_) mark_dead(particles_.state.data());
-        if (sources_ && sources_->jet_count() > 0) record_sources(particles_.state.data());
-        if (sources_) record_step_totals(particles_.state.data());
-        if (settings_.freezeout.stop_when_frozen && criterion_.enabled() && frozen_count_ == particles_.size()) {
+        on_step_start(particles_.state.data());
+        if (settings_.freezeout.stop_when_frozen && criterion_.enabled() && freezeout_.all_frozen(particles_.size())) {
           finished_ = true;  // the whole fluid has frozen out: no step (0 cancels it)
           return 0.0;
         }
@@ -321,12 +322,31 @@ class Simulation final : public SimulationBase {
       last_dt_ = dt;
       ++steps_;
       ++taken;
-      check_state();
-      if constexpr (Viscous) regulate();
+      on_step_end();
     }
     return taken;
   }
 
+ private:
+  /// The features at a step's start (features/feature.hpp): the first stage has just evaluated
+  /// the state y at tau_, so its derived fields are at hand. In this order: the regulator's
+  /// energy of the last step (needs sigma* of the regulated state), the freeze-out crossings
+  /// since the last step, the dead particles (need this step's frozen set), the jets' records
+  /// and the per-step totals (need the revived particles' refreshed state).
+  void on_step_start(const double* y) {
+    regulator_.flush(*this);
+    freezeout_.on_step_start(*this, y);
+    dead_particles_.on_step_start(*this, y);
+    if (sources_ && sources_->jet_count() > 0) record_sources(y);
+    conservation_table_.on_step_start(*this, y);
+  }
+  /// After a complete step: the state is checked (a failure names the particle), then regulated.
+  void on_step_end() {
+    check_state();
+    regulator_.on_step_end(*this);
+  }
+
+ public:
   double tau() const override { return tau_; }
   long steps() const override { return steps_; }
   Index size() const override { return particles_.size(); }
@@ -334,13 +354,13 @@ class Simulation final : public SimulationBase {
   long neighbour_builds() const override { return static_cast<long>(neighbours_.builds()); }
   int dimension() const override { return D; }
   int threads() const override { return omp_get_max_threads(); }
-  long regulated() const override { return regulated_; }
-  long dead() const override { return static_cast<long>(dead_count_); }
-  long revivals() const override { return revivals_; }
-  long frozen() const override { return static_cast<long>(frozen_count_); }
-  long isolated() const override { return isolated_count_; }
+  long regulated() const override { return regulator_.count(); }
+  long dead() const override { return static_cast<long>(dead_particles_.count()); }
+  long revivals() const override { return dead_particles_.revivals(); }
+  long frozen() const override { return static_cast<long>(freezeout_.frozen_count()); }
+  long isolated() const override { return freezeout_.isolated_count(); }
   bool finished() const override { return finished_; }
-  std::vector<Conservation> conservation_steps() const override { return step_totals_; }
+  std::vector<Conservation> conservation_steps() const override { return conservation_table_.rows(); }
   std::string coordinates() const override { return Coords::name; }
   const Settings& settings() const override { return settings_; }
 
@@ -409,9 +429,9 @@ class Simulation final : public SimulationBase {
       out.push_back(NamedField{"eos_rung_changes", 1, ladder ? eos_rung_changes_ : std::vector<double>(n, 0.0), false});
       out.push_back(NamedField{"eos_rung_entropy", 1, ladder ? eos_rung_entropy_ : std::vector<double>(n, 0.0), false});
     }
-    if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n)) {
+    if (const unsigned char* frozen = freezeout_.frozen_flags(n)) {
       NamedField f{"frozen", 1, std::vector<double>(n), false};
-      for (Index a = 0; a < n; ++a) f.data[a] = frozen_[a];
+      for (Index a = 0; a < n; ++a) f.data[a] = frozen[a];
       out.push_back(std::move(f));
     }
     if constexpr (Viscous) viscous_snapshot(y, out);
@@ -426,7 +446,7 @@ class Simulation final : public SimulationBase {
     refresh(y);
     Conservation c = totals(y);
     // the per-step table gets this row too, so that its rows at snapshot times are these
-    if (sources_) append_step_totals(c);
+    if (sources_) conservation_table_.append(c);
     return c;
   }
 
@@ -461,7 +481,7 @@ class Simulation final : public SimulationBase {
   }
 
   Conservation totals(const double* y) {
-    flush_regulator_energy();
+    regulator_.flush(*this);
     const StateLayout& L = particles_.layout;
     const Index n = particles_.size();
     const double* S = L.specific_entropy(y);
@@ -469,12 +489,13 @@ class Simulation final : public SimulationBase {
     term.resize(static_cast<std::size_t>(1 + D) * n);
     // A dead particle (skip_dead) counts with the energy and momentum it had when it died: it
     // no longer exchanges any, and does no longitudinal work (dead_totals_, set by mark_dead).
-    const bool frozen_dead = skip_dead_ && dead_.size() == static_cast<std::size_t>(n) &&
-                             dead_totals_.size() == term.size();
+    const std::uint8_t* dead = dead_particles_.dead_flags(n);
+    const double* at_death = dead_particles_.totals_at_death(term.size());
+    const bool frozen_dead = dead && at_death;
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      if (frozen_dead && dead_[a]) {
-        for (int m = 0; m <= D; ++m) term[m * n + a] = dead_totals_[m * n + a];
+      if (frozen_dead && dead[a]) {
+        for (int m = 0; m <= D; ++m) term[m * n + a] = at_death[m * n + a];
         continue;
       }
       particle_totals(a, y, term.data() + a);
@@ -489,8 +510,8 @@ class Simulation final : public SimulationBase {
     Conservation c;
     c.tau = tau_;
     c.energy = energy * units::hbarc;
-    c.regulator_energy = regulator_energy_ * units::hbarc;
-    c.revival_energy = revival_energy_ * units::hbarc;
+    c.regulator_energy = regulator_.energy() * units::hbarc;
+    c.revival_energy = dead_particles_.revival_energy() * units::hbarc;
     c.longitudinal_work = L.globals(y)[kLongitudinalWork] * units::hbarc;
     for (int k = 0; k < D; ++k) c.momentum.push_back(mom[k] * units::hbarc);
     c.entropy = entropy;
@@ -514,33 +535,6 @@ class Simulation final : public SimulationBase {
       for (int j = 0; j < sources_->jet_count(); ++j) c.jet_energy.push_back(gl[sources_->jet_energy_slot(j)] * units::hbarc);
     }
     return c;
-  }
-
-  /// The energy the last regulation changed, now that sigma* of the regulated state is known
-  /// (call right after an evaluation of the state at tau_; summed in particle order).
-  void flush_regulator_energy() {
-    if (regulator_pending_.empty()) return;
-    const double J = Geo::jacobian(tau_);
-    double sum = 0.0;
-    for (std::size_t a = 0; a < regulator_pending_.size(); ++a)
-      if (regulator_pending_[a] != 0.0) {
-        sum += regulator_pending_[a] * J / particles_.sigma_star[a];
-        regulator_pending_[a] = 0.0;
-      }
-    regulator_energy_ += sum;
-  }
-
-  /// One row of the per-step table (once per time: a snapshot and the next step's start share
-  /// theirs, and the snapshot's row, computed after a refresh, is the one kept).
-  void append_step_totals(const Conservation& c) {
-    if (!step_totals_.empty() && step_totals_.back().tau == c.tau) return;
-    step_totals_.push_back(c);
-  }
-  /// At a step's start, from its first stage (no extra evaluation): an O(N) reduction. With
-  /// skip_dead, dead particles enter with the thermodynamics of their last evaluation.
-  void record_step_totals(const double* y) {
-    if (!step_totals_.empty() && step_totals_.back().tau == tau_) return;
-    append_step_totals(totals(y));
   }
 
  public:
@@ -595,20 +589,8 @@ class Simulation final : public SimulationBase {
     m.emplace_back("neighbours.build_scratch", static_cast<double>(neighbours_.bytes() - neighbours_.list_bytes()));
     add("pair_buffers.pair_buffers", pair_loop_.buffer());
     add("pair_buffers.work_terms", work_terms_);
-    add("freezeout.previous_criterion", previous_criterion_);
-    add("freezeout.previous", previous_);
-    add("freezeout.previous_diffusion", previous_diffusion_);
-    add("freezeout.element_diffusion", element_diffusion_);
-    add("freezeout.frozen", frozen_);
-    add("freezeout.dead", dead_);
-    add("freezeout.dead_scratch", dead_scratch_);
-    add("freezeout.dead_cluster", dead_cluster_);
-    add("freezeout.dead_guess", dead_guess_);
-    add("freezeout.skip_row", skip_row_);
-    add("freezeout.crossing_wanted", crossing_wanted_);
-    add("freezeout.crossing_value", crossing_value_);
-    add("freezeout.crossing_gradient", crossing_gradient_);
-    add("freezeout.crossing", crossing_);
+    freezeout_.memory(add);
+    dead_particles_.memory(add);
     add("particles.particle_id", particle_id_);
     add("pair_factors.pair_factors", pair_factors_);
     add("sources.dP", source_dP_);
@@ -729,7 +711,7 @@ class Simulation final : public SimulationBase {
     const SupportShape shape = kEta == 2 ? SupportShape::Cylinder : SupportShape::Sphere;
     neighbours_.build(D, pos, particles_.size(), scale_, shape, CubicSpline::support, settings_.sph.skin, /*half=*/true,
                       adaptive_ ? smoothing_.data() : nullptr);
-    update_skip_rows();
+    dead_particles_.update_skip_rows(*this);
   }
 
   /// sph.adaptive_h: the smoothing factors of the state y, s_a held in [h_min, h_max] (the
@@ -829,11 +811,11 @@ class Simulation final : public SimulationBase {
     if (refreshed_steps_ == steps_ && refreshed_tau_ == tau_) return;
     // Snapshots and totals see every particle's current thermodynamics, dead ones included.
     struct Resume {
-      bool& flag;
+      decltype(dead_particles_)& dead;
       bool saved;
-      ~Resume() { flag = saved; }
-    } resume{skip_dead_, skip_dead_};
-    skip_dead_ = false;
+      ~Resume() { dead.configure(saved); }
+    } resume{dead_particles_, dead_particles_.enabled()};
+    dead_particles_.configure(false);
     if constexpr (Viscous) {
       // rates into a register of the integrator: it is free between steps
       evaluate(tau_, y, integrator_.scratch(particles_.state.size()));
@@ -847,7 +829,7 @@ class Simulation final : public SimulationBase {
     }
     refreshed_steps_ = steps_;
     refreshed_tau_ = tau_;
-    if (criterion_.enabled() && initialised_ && detected_step_ >= 0) detect_crossings(y);
+    if (criterion_.enabled() && initialised_ && freezeout_.tracking()) freezeout_.detect_crossings(*this, y);
   }
 
   /// gamma, sigma*_a = sum_b nu_b W_ab and its exact time derivative (pair pass 1); viscous
@@ -911,14 +893,13 @@ class Simulation final : public SimulationBase {
           out[2 + 2 * D * D + m] = agrad + static_cast<std::size_t>(m) * n;
         }
     }
-    const std::uint8_t* skip = rows_to_skip();
+    const std::uint8_t* skip = dead_particles_.rows_to_skip(*this);
     // Freeze-out runs: the kernel weight of the OTHER unfrozen particles, sum_{b != a, live}
     // nu_b W_ab (detect_crossings: is the live fluid around a resolved?).
-    const bool live = criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(n);
-    const unsigned char* frz = live ? frozen_.data() : nullptr;
+    const unsigned char* frz = freezeout_.frozen_flags(n);
+    const bool live = frz != nullptr;
     if (live) {
-      live_weight_.resize(n);
-      out[base_fields] = live_weight_.data();
+      out[base_fields] = freezeout_.live_weight_buffer(n);
     }
     const int fields = base_fields + (live ? 1 : 0);
     const int lf = base_fields;
@@ -1067,7 +1048,7 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a) {
       double r = -sy[a] * dsig[a] / (D * sig[a]);
       if ((sy[a] >= s_hi_ * s_start_ && r > 0.0) || (sy[a] <= s_lo_ && r < 0.0)) r = 0.0;
-      rate[a] = is_dead(a) ? 0.0 : r;
+      rate[a] = dead_particles_.is_dead(a) ? 0.0 : r;
     }
     const auto& off = neighbours_.offsets();
     const auto& idx = neighbours_.indices();
@@ -1216,7 +1197,7 @@ class Simulation final : public SimulationBase {
         [&](const auto& eos) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
           for (Index a = 0; a < n; ++a) {
-            if (is_dead(a)) continue;  // keeps its last thermodynamics
+            if (dead_particles_.is_dead(a)) continue;  // keeps its last thermodynamics
             const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
             const Thermo th = eos.from_entropy_density(S[a] * sigma);
             P.energy_density[a] = th.energy_density;
@@ -1235,7 +1216,7 @@ class Simulation final : public SimulationBase {
       double* Z = P.momentum_flux.data();
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
-        if (is_dead(a)) continue;
+        if (dead_particles_.is_dead(a)) continue;
         const TransportCoefficients tc = coefficients(a);
         if (shear_on_) P.tau_pi[a] = tc.tau_pi;
         if (bulk_on_) P.tau_Pi[a] = tc.tau_Pi;
@@ -1279,7 +1260,7 @@ class Simulation final : public SimulationBase {
     }
     b.rung = P.eos_rung.data();
     b.status = P.eos_status.data();
-    b.skip = (skip_dead_ && !dead_.empty()) ? dead_.data() : nullptr;
+    b.skip = dead_particles_.dead_flags(n);
     // Each particle's previous solution: the warm start of the families solved iteratively,
     // moved along its isentrope (eos_engine.hpp), and the ladder's rung and energy at a rung change.
     b.s_previous = eos_s_previous_.data();
@@ -1405,172 +1386,13 @@ class Simulation final : public SimulationBase {
     timings_[4] += omp_get_wtime() - t4;
   }
 
-  // ---------------------------------------------------------------- dead particles
-
-  /// A particle is dead when it has frozen out and its whole cluster -- the particles it is
-  /// connected to through neighbour lists (support + skin), directly or through others -- has
-  /// frozen out too and receives no source deposit: such a cluster exchanges nothing with live
-  /// fluid, so its particles stop being evolved (their rates are zero, their EoS and viscous
-  /// algebra are skipped) until a live particle comes within reach again. No pair ever joins a
-  /// dead and an evolved particle, so the evolved fluid conserves energy and momentum as without
-  /// skip_dead; a dead particle enters the totals with the energy and momentum it died with.
-  /// (Killing every frozen particle with no unfrozen neighbour, frozen evolved ones included,
-  /// left pairs of a dead and an evolved particle in the sums: the evolved one felt the dead
-  /// one's pressure, which felt nothing back, and an expanding viscous blob lost 6 % of its
-  /// energy; docs/physics.md §9.3.) Evaluated at the start of every step (freezeout.skip_dead).
-  void mark_dead(const double* y) {
-    const Index n = particles_.size();
-    const bool rows_were_skipped = rows_to_skip() != nullptr;  // in the evaluation just done
-    was_dead_.swap(dead_);
-    if (was_dead_.size() != static_cast<std::size_t>(n)) was_dead_.assign(n, 0);
-    dead_.assign(n, 0);
-    if (frozen_.size() != static_cast<std::size_t>(n)) return;
-    // Clusters by union-find over the pairs of the list (the root of each is its smallest
-    // index, so the result does not depend on the pair order).
-    std::vector<Index>& root = dead_cluster_;
-    root.resize(static_cast<std::size_t>(n));
-    for (Index a = 0; a < n; ++a) root[a] = a;
-    auto find = [&root](Index a) {
-      while (root[a] != a) {
-        root[a] = root[root[a]];
-        a = root[a];
-      }
-      return a;
-    };
-    const auto& off = neighbours_.offsets();
-    const auto& idx = neighbours_.indices();
-    for (Index a = 0; a < n; ++a)
-      for (Index p = off[a]; p < off[a + 1]; ++p) {
-        const Index ra = find(a), rb = find(idx[p]);
-        if (ra != rb) root[std::max(ra, rb)] = std::min(ra, rb);
-      }
-    // A cluster is live if it holds an unfrozen particle or one a source deposits into (what
-    // it receives must go into its state).
-    std::vector<std::uint8_t>& live = dead_scratch_;
-    live.assign(n, 0);
-    for (Index a = 0; a < n; ++a)
-      if (!frozen_[a]) live[find(a)] = 1;
-    if (sources_ && source_dP_.size() >= static_cast<std::size_t>(n))
-      for (Index a = 0; a < n; ++a)
-        if (source_dP_[a] != 0.0) live[find(a)] = 1;
-    if (sources_ && source_dN_.size() >= static_cast<std::size_t>(3 * n))
-      for (Index a = 0; a < 3 * n; ++a)
-        if (source_dN_[a] != 0.0) live[find(a % n)] = 1;
-    Index count = 0;
-    for (Index a = 0; a < n; ++a) {
-      dead_[a] = frozen_[a] && !live[find(a)];
-      count += dead_[a];
-    }
-    dead_count_ = count;
-    update_skip_rows();
-    // The energy and momentum each newly dead particle carries from now on: those of this
-    // step's first stage, in which it was still evolved.
-    dead_totals_.resize(static_cast<std::size_t>(1 + D) * n);
-    for (Index a = 0; a < n; ++a)
-      if (dead_[a] && !was_dead_[a]) particle_totals(a, y, dead_totals_.data() + a);
-    // The warm start of an iterative EoS inversion (charged_thermo_pass) that a particle dies
-    // with: it restarts from it when it revives, whatever a refresh (snapshot) computed for it in
-    // between, so that a snapshot does not change the evolution.
-    if (ceos_) {
-      dead_guess_.resize(static_cast<std::size_t>(kDeadGuess) * n);
-      for (Index a = 0; a < n; ++a)
-        if (dead_[a] && !was_dead_[a]) swap_dead_guess(a, true);
-    }
-    // A particle that revives was skipped in the evaluation just done: its EoS, stresses (and,
-    // where its row was skipped, sigma*) are those of its death. Bring them up to date before
-    // the totals and the jets read them, and count the jump of its energy from the one it was
-    // carried with while dead (Conservation::revival_energy).
-    Index revived = 0;
-    for (Index a = 0; a < n; ++a) revived += was_dead_[a] && !dead_[a];
-    if (revived == 0) return;
-    if (rows_were_skipped) {
-      const std::int64_t builds = skip_row_builds_;
-      skip_row_builds_ = -1;  // no row skipped
-      revival_rates_.resize(static_cast<std::size_t>(D) * n);  // takes the coordinate velocities
-      density_pass(y, tau_, revival_rates_.data());
-      skip_row_builds_ = builds;
-    }
-    if (ceos_ && dead_guess_.size() == static_cast<std::size_t>(kDeadGuess) * n)
-      for (Index a = 0; a < n; ++a)
-        if (was_dead_[a] && !dead_[a]) swap_dead_guess(a, false);
-    thermo_pass(y, tau_);
-    double term[1 + D];
-    for (Index a = 0; a < n; ++a)
-      if (was_dead_[a] && !dead_[a]) {
-        particle_totals(a, y, term, 1);
-        revival_energy_ += term[0] - dead_totals_[a];
-      }
-    revivals_ += revived;
-  }
-
-  /// The warm start of particle a's EoS inversion (T, mu_B,S,Q, s, c_s^2: what charged_thermo_pass
-  /// starts from) into dead_guess_ (store) or back from it.
-  static constexpr int kDeadGuess = 6;
-  void swap_dead_guess(Index a, bool store) {
-    const Index n = particles_.size();
-    auto& P = particles_;
-    double* fields[kDeadGuess] = {&P.temperature[a], &P.chemical_potential[a], &P.chemical_potential[n + a],
-                                  &P.chemical_potential[2 * n + a], &P.entropy_density[a], &P.sound_speed_squared[a]};
-    for (int f = 0; f < kDeadGuess; ++f) {
-      double& saved = dead_guess_[static_cast<std::size_t>(f) * n + a];
-      if (store) saved = *fields[f];
-      else *fields[f] = saved;
-    }
-  }
-
-  /// Rows the pair passes may skip: a dead particle whose (half-list) row holds dead particles
-  /// only. Its pairs feed only dead particles, whose sums nothing reads while they are dead
-  /// (snapshots and totals refresh with every particle); a live particle's pairs are all in
-  /// rows that are not skipped (its own, or a dead row that holds it). Computed for the current
-  /// list: by mark_dead and again after every rebuild (dead particles stream freely, so the list
-  /// is rebuilt within steps too; the dead set itself changes only at step starts).
-  void update_skip_rows() {
-    const Index n = particles_.size();
-    if (!skip_dead_ || dead_.size() != static_cast<std::size_t>(n)) return;
-    const auto& off = neighbours_.offsets();
-    const auto& idx = neighbours_.indices();
-    skip_row_.assign(n, 0);
-    for (Index a = 0; a < n; ++a) {
-      if (!dead_[a]) continue;
-      bool all_dead = true;
-      for (Index p = off[a]; p < off[a + 1] && all_dead; ++p) all_dead = dead_[idx[p]] != 0;
-      skip_row_[a] = all_dead;
-    }
-    skip_row_builds_ = neighbours_.builds();
-  }
-
-  /// The rows of dead particles the pair passes skip this evaluation (skip_dead), or null:
-  /// none while skip_row_ belongs to another list than the current one (a rebuild inside
-  /// refresh(), which evaluates every particle) or with sources (their deposition weights read
-  /// sigma* of every particle).
-  const std::uint8_t* rows_to_skip() const {
-    if (!skip_dead_ || sources_ || skip_row_.size() != static_cast<std::size_t>(particles_.size()) ||
-        skip_row_builds_ != neighbours_.builds())
-      return nullptr;
-    return skip_row_.data();
-  }
-  bool is_dead(Index a) const { return skip_dead_ && !dead_.empty() && dead_[a]; }
-
-  /// Rates of a dead particle: it no longer interacts, so it streams freely (a particle held
-  /// in place would be a wall the live fluid runs into, compressing and re-heating it): x moves
-  /// with u/u^tau, the transverse u is constant and, in Milne, the tetrad tau u^eta decays as
-  /// 1/tau (p_eta conserved on the geodesic). S, N_X, Pi and pi stay as they are.
-  void free_streaming_rates(Index a, const double* y, double tau, double* dydt) {
-    const StateLayout& L = particles_.layout;
-    const Index n = L.n;
-    for (int f = 0; f < L.fields(); ++f) dydt[static_cast<std::size_t>(f) * n + a] = 0.0;
-    const double g = particles_.gamma[a];  // from this state's density pass
-    for (int k = 0; k < D; ++k) {
-      const double uk = L.u(y, k)[a];
-      L.position(dydt, k)[a] = k == kEta ? uk / (g * tau) : uk / g;
-      if (k == kEta) L.u(dydt, k)[a] = -uk / tau;
-    }
-    if constexpr (Viscous) {
-      for (int k = 0; k < D; ++k) particles_.acceleration[k * n + a] = 0.0;
-      particles_.expansion_rate[a] = 0.0;  // not a fluid element any more (no stale rates)
-      particles_.shear_rate_squared[a] = 0.0;
-    }
-  }
+  /// Smallest det L for which the gradient correction is applied (L = 1 in the bulk, about 1/2
+  /// per missing half-space at a free edge).
+  static constexpr double kMinCorrectionDeterminant = 0.7;
+  /// Largest |R|/|G| (Frobenius norms) for which the deconvolution step is taken.
+  static constexpr double kMaxDeconvolutionResidual = 0.25;
+  /// Largest |m1_k|/h_k (kernel first moment) for which the deconvolution step is taken.
+  static constexpr double kMaxDeconvolutionFirstMoment = 0.01;
 
   // ---------------------------------------------------------------- sources
 
@@ -1589,7 +1411,7 @@ class Simulation final : public SimulationBase {
     in.temperature = particles_.temperature.data();
     // Jets couple to the fluid that has not frozen out (sources.hpp); frozen_ changes only at
     // step starts, so every stage of a step sees the same medium.
-    if (criterion_.enabled() && frozen_.size() == static_cast<std::size_t>(in.n)) in.frozen = frozen_.data();
+    in.frozen = freezeout_.frozen_flags(in.n);
     in.h = settings_.sph.h;
     in.h_eta = settings_.sph.h_eta;
     if (adaptive_ && smoothing_.size() == static_cast<std::size_t>(in.n)) in.smoothing = smoothing_.data();
@@ -1794,7 +1616,7 @@ class Simulation final : public SimulationBase {
     Index bad = n;
 #pragma omp parallel for schedule(static) reduction(min : bad) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      if (is_dead(a)) continue;  // zero_rates() cleared its currents' rates
+      if (dead_particles_.is_dead(a)) continue;  // zero_rates() cleared its currents' rates
       double kappa[3][3], tau_V;
       const double T = P.temperature[a];
       diffusion_coefficients(diffusion_transport_, T, kappa, tau_V);
@@ -1882,8 +1704,8 @@ class Simulation final : public SimulationBase {
     work_terms_.assign(static_cast<std::size_t>(n), 0.0);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      if (is_dead(a)) {
-        free_streaming_rates(a, y, tau, dydt);
+      if (dead_particles_.is_dead(a)) {
+        dead_particles_.free_streaming_rates(*this, a, y, tau, dydt);
         continue;
       }
       const double g = P.gamma[a], cs2 = P.sound_speed_squared[a], w = P.enthalpy_per_sigma[a];
@@ -1970,7 +1792,7 @@ class Simulation final : public SimulationBase {
       cs[a] = c;
       // quadratic in D: a resolved smooth compression (D l/c_s << eps) is left nearly untouched
       const double r2 = rate * rate, t = eps * c;
-      alpha[a] = (rate > 0.0 && !is_dead(a)) ? sc.alpha * r2 / (r2 + t * t) : 0.0;
+      alpha[a] = (rate > 0.0 && !dead_particles_.is_dead(a)) ? sc.alpha * r2 / (r2 + t * t) : 0.0;
       signal[a] = 0.0;
       ws[a] = (P.energy_density[a] + P.pressure[a]) / (P.sigma_star[a] * P.sigma_star[a]);
       spec[a] = P.energy_density[a] * J * P.gamma[a] / P.sigma_star[a];  // e/sigma, sigma = sigma*/(J gamma)
@@ -2096,7 +1918,7 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // G_a += nu_b (q_a + q_b) grad, G_b -= nu_a (q_a + q_b) grad (grad_b W_ba = -grad)
-    const std::uint8_t* skip = rows_to_skip();
+    const std::uint8_t* skip = dead_particles_.rows_to_skip(*this);
     const ShockPass sp = shock_pass(y, dydt, out);
     const bool shock = sp.on;
     const double inv_tau = 1.0 / tau;
@@ -2151,7 +1973,7 @@ class Simulation final : public SimulationBase {
     double* out[kMaxPairFields];
     for (int k = 0; k < D; ++k) out[k] = G + static_cast<std::size_t>(k) * n;
     // acc_a^i += nu_b (Z_a + Z_b)^{ji} grad_j, acc_b^i -= nu_a (Z_a + Z_b)^{ji} grad_j
-    const std::uint8_t* skip = rows_to_skip();
+    const std::uint8_t* skip = dead_particles_.rows_to_skip(*this);
     const ShockPass sp = shock_pass(y, dydt, out);
     const bool shock = sp.on;
     symmetric_pass(shock ? D + 1 : D, out, [&](Index lo, Index hi, const PairSums* acc) {
@@ -2297,8 +2119,8 @@ class Simulation final : public SimulationBase {
     work_terms_.assign(static_cast<std::size_t>(n), 0.0);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      if (is_dead(a)) {
-        free_streaming_rates(a, y, tau, dydt);
+      if (dead_particles_.is_dead(a)) {
+        dead_particles_.free_streaming_rates(*this, a, y, tau, dydt);
         continue;
       }
       viscous::ParticleState p = particle_state(a, y, tau);
@@ -2407,51 +2229,6 @@ class Simulation final : public SimulationBase {
     }
   }
 
-  /// The regulator (off by default): scales pi back where sqrt(pi:pi)/P exceeds its bound
-  /// and Pi where |Pi|/P does, using P of the last evaluation; each action is counted.
-  void regulate() {
-    const double max_shear = settings_.hydro.regulator.max_inverse_reynolds, max_bulk = settings_.hydro.regulator.max_bulk_inverse_reynolds;
-    if (!(max_shear > 0.0) && !(max_bulk > 0.0)) return;
-    const StateLayout& L = particles_.layout;
-    const Index n = particles_.size();
-    double* y = particles_.state.data();
-    long actions = 0;
-    // The change of nu T^{tau tau} each action causes (pi^{00} scales with pi; Pi enters as
-    // Pi (gamma^2 - 1)), over sigma* once the next evaluation has it (flush_regulator_energy).
-    // Dead particles are left out: the totals carry them at their energy at death.
-    regulator_pending_.resize(n, 0.0);
-#pragma omp parallel for schedule(static) reduction(+ : actions) if (n > kParallelMin)
-    for (Index a = 0; a < n; ++a) {
-      const double P = particles_.pressure[a];
-      double u[4];
-      tetrad_velocity(y, a, u);
-      double dT00 = 0.0;
-      if (shear_on_ && max_shear > 0.0) {
-        double p5[kShear], pi[4][4] = {};
-        for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-        viscous::reconstruct_shear<double>(u, p5, pi);
-        const double norm = std::sqrt(std::max(0.0, viscous::contract(pi, pi)));
-        if (norm > max_shear * P) {
-          const double f = max_shear * P / norm;
-          for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] *= f;
-          dT00 += (f - 1.0) * pi[0][0];
-          ++actions;
-        }
-      }
-      if (bulk_on_ && max_bulk > 0.0) {
-        const double Pi = L.bulk(y)[a];
-        if (std::abs(Pi) > max_bulk * P) {
-          const double bounded = std::copysign(max_bulk * P, Pi);
-          L.bulk(y)[a] = bounded;
-          dT00 += (bounded - Pi) * (u[0] * u[0] - 1.0);
-          ++actions;
-        }
-      }
-      if (!is_dead(a)) regulator_pending_[a] += particles_.weight[a] * dT00;
-    }
-    regulated_ += actions;
-    if (actions > 0) refreshed_steps_ = -1;
-  }
 
   void viscous_snapshot(const double* y, std::vector<NamedField>& out) {
     const Index n = particles_.size();
@@ -2507,266 +2284,10 @@ class Simulation final : public SimulationBase {
     add("causality", causal);
   }
 
-  // ---------------------------------------------------------------- freeze-out
+ public:
+  std::vector<NamedField> freezeout_surface() const override { return freezeout_.freezeout_surface(*this); }
 
-  /// Per-particle values at the current state that elements are interpolated from.
-  void current_record(const double* y, Index a, double* rec) const {
-    // rec: X, tau-independent fields: pos[D], u[4], T, e, P, Pi, pi[10]
-    const auto& P = particles_;
-    const StateLayout& L = P.layout;
-    rec[0] = criterion_.of(P.temperature[a], P.energy_density[a]);
-    double x4[4] = {0, 0, 0, 0};
-    for (int k = 0; k < D; ++k) x4[axes_[k]] = L.position(y, k)[a];
-    double u[4];
-    tetrad_velocity(y, a, u);
-    for (int m = 1; m < 4; ++m) rec[m] = x4[m];
-    for (int m = 0; m < 4; ++m) rec[4 + m] = u[m];
-    rec[8] = P.temperature[a];
-    rec[9] = P.energy_density[a];
-    rec[10] = P.pressure[a];
-    rec[11] = 0.0;
-    for (int c = 0; c < 10; ++c) rec[12 + c] = 0.0;
-    for (int X = 0; X < 3; ++X) rec[22 + X] = ceos_ ? P.chemical_potential[X * P.size() + a] : 0.0;
-    if constexpr (Viscous) {
-      rec[11] = L.bulk(y)[a];
-      if (shear_on_) {
-        double p5[kShear], pi[4][4] = {};
-        for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-        viscous::reconstruct_shear<double>(u, p5, pi);
-        static constexpr int ra[10] = {0, 0, 0, 0, 1, 1, 1, 2, 2, 3}, rb[10] = {0, 1, 2, 3, 1, 2, 3, 2, 3, 3};
-        for (int c = 0; c < 10; ++c) rec[12 + c] = pi[ra[c]][rb[c]];
-      }
-    }
-    // Diffusion runs: the spatial tetrad components V_X^k (particle axis order), after the rest.
-    if (diffusion_)
-      for (int X = 0; X < 3; ++X)
-        for (int k = 0; k < D; ++k) rec[kRecord + X * D + k] = L.diffusion_current(y, X, k)[a];
-  }
-  static constexpr int kRecord = 25;
-  /// Record slots including the diffusion currents (3 D, kept in previous_diffusion_).
-  static constexpr int kRecordAll = kRecord + 3 * D;
-  /// Smallest det L for which the gradient correction is applied (L = 1 in the bulk, about 1/2
-  /// per missing half-space at a free edge).
-  static constexpr double kMinCorrectionDeterminant = 0.7;
-  /// Largest |R|/|G| (Frobenius norms) for which the deconvolution step is taken.
-  static constexpr double kMaxDeconvolutionResidual = 0.25;
-  /// Largest |m1_k|/h_k (kernel first moment) for which the deconvolution step is taken.
-  static constexpr double kMaxDeconvolutionFirstMoment = 0.01;
-
-  /// The record of particle a at this check, kept for the next: the criterion in double (the
-  /// crossing fraction divides by its change over a step), the interpolated values in float
-  /// (their rounding, 1e-7, is far below the interpolation error across a step).
-  void store_record(Index a, const double* rec) {
-    previous_criterion_[a] = rec[0];
-    for (int m = 1; m < kRecord; ++m) previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1] = static_cast<float>(rec[m]);
-    if (diffusion_)
-      for (int m = kRecord; m < kRecordAll; ++m)
-        previous_diffusion_[static_cast<std::size_t>(a) * (3 * D) + m - kRecord] = static_cast<float>(rec[m]);
-  }
-
-  /// The element's diffusion currents V_X^mu (tetrad, 4 per charge, B S Q) from the record's
-  /// spatial components, V^0 from u_mu V^mu = 0 with the element's u (as u^0 from u.u = 1).
-  void push_element_diffusion(const SurfaceElement& el, const double* rec) {
-    for (int X = 0; X < 3; ++X) {
-      double V[4] = {0, 0, 0, 0};
-      for (int k = 0; k < D; ++k) V[axes_[k]] = rec[kRecord + X * D + k];
-      V[0] = (el.u[1] * V[1] + el.u[2] * V[2] + el.u[3] * V[3]) / el.u[0];
-      for (int m = 0; m < 4; ++m) element_diffusion_.push_back(V[m]);
-    }
-  }
-
-  void start_freezeout(const double* y) {
-    const Index n = particles_.size();
-    previous_criterion_.assign(n, 0.0);
-    previous_.assign(static_cast<std::size_t>(kRecord - 1) * n, 0.0f);
-    previous_diffusion_.assign(diffusion_ ? static_cast<std::size_t>(3 * D) * n : 0, 0.0f);
-    double rec[kRecordAll];
-    frozen_.assign(n, 0);
-    frozen_count_ = 0;
-    for (Index a = 0; a < n; ++a) {
-      current_record(y, a, rec);
-      store_record(a, rec);
-      // Already below the threshold at the start: never crosses, contributes no element.
-      if (rec[0] <= criterion_.value) frozen_[a] = 1;
-      frozen_count_ += frozen_[a];
-    }
-    previous_tau_ = tau_;
-    detected_step_ = steps_;
-  }
-
-  /// Elements of every particle whose criterion crossed the threshold since the last check
-  /// (derived fields, neighbour list and kernel factors must be those of the state y at tau_).
-  void detect_crossings(const double* y) {
-    if (detected_step_ == steps_ || !(tau_ > previous_tau_)) return;
-    const Index n = particles_.size();
-    const auto& P = particles_;
-    const auto& off = neighbours_.offsets();
-    const auto& idx = neighbours_.indices();
-    const double* pos[3];
-    positions_of(y, pos);
-    const double Xf = criterion_.value, dtau = tau_ - previous_tau_;
-    double now[kRecordAll];
-    // 1. Which particles cross in this step (the others record their current values).
-    std::vector<Index>& crossing = crossing_;
-    crossing.clear();
-    const double w0 = kernel_.self_value();
-    const bool have_live = live_weight_.size() == static_cast<std::size_t>(n);
-    for (Index a = 0; a < n; ++a) {
-      if (frozen_[a]) continue;
-      current_record(y, a, now);
-      // Isolated from the live fluid: the other unfrozen particles weigh less in its kernel
-      // than the particle itself (no neighbour at all, or only frozen ones, or one live
-      // partner). The region above the threshold around it is then smaller than one particle:
-      // not resolved fluid (a lone particle feels no pressure gradient and keeps its own
-      // kernel's density, cooling only as tau^(-1/3)). It is frozen out where it is; v-USPhydro
-      // and CCAKE do the same with particles that have no neighbour left.
-      const double w0a = adaptive_ ? self_weight(a) : w0;  // the particle's own W(0; h_a)
-      // freezeout.isolation: the other unfrozen particles (live) or all others weigh less than a
-      const bool isolated = isolation_all_      ? P.sigma_star[a] - P.weight[a] * w0a < P.weight[a] * w0a
-                            : have_live ? live_weight_[a] < P.weight[a] * w0a
-                                        : P.sigma_star[a] <= P.weight[a] * w0a;
-      if (now[0] > Xf && !isolated) {
-        store_record(a, now);
-        continue;
-      }
-      crossing.push_back(a);
-    }
-    if (crossing.empty()) {
-      previous_tau_ = tau_;
-      detected_step_ = steps_;
-      return;
-    }
-    // 2. Spatial gradient of X (difference form, coordinate components) at the current state
-    // for the crossing particles: one symmetric pass over the half list,
-    // grad_a += nu_b (X_b - X_a) g and grad_b += nu_a (X_b - X_a) g (grad_b W_ba = -g).
-    // (scratch arrays kept between calls: no allocation inside the time loop)
-    std::vector<unsigned char>& wanted = crossing_wanted_;
-    std::vector<double>& Xc = crossing_value_;
-    std::vector<double>& gradX = crossing_gradient_;
-    wanted.assign(n, 0);
-    for (const Index a : crossing) wanted[a] = 1;
-    Xc.resize(n);
-    gradX.assign(static_cast<std::size_t>(D) * n, 0.0);
-    for (Index a = 0; a < n; ++a) Xc[a] = criterion_.of(P.temperature[a], P.energy_density[a]);
-    for (Index a = 0; a < n; ++a) {
-      double xa[D];
-      for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
-      for (Index p = off[a]; p < off[a + 1]; ++p) {
-        const Index b = idx[p];
-        if (!wanted[a] && !wanted[b]) continue;
-        double dx[D], g[D];
-        for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
-        pair_gradient(a, b, dx, g);
-        const double dX = Xc[b] - Xc[a];
-        if (wanted[a])
-          for (int k = 0; k < D; ++k) gradX[k * n + a] += P.weight[b] * dX * g[k];
-        if (wanted[b])
-          for (int k = 0; k < D; ++k) gradX[k * n + b] += P.weight[a] * dX * g[k];
-      }
-    }
-    // 3. One element per crossing particle, in the user's particle order.
-    if (!particle_id_.empty())
-      std::sort(crossing.begin(), crossing.end(), [&](Index p, Index q) { return particle_id_[p] < particle_id_[q]; });
-    for (const Index a : crossing) {
-      current_record(y, a, now);
-      double before[kRecordAll];
-      before[0] = previous_criterion_[a];
-      for (int m = 1; m < kRecord; ++m) before[m] = previous_[static_cast<std::size_t>(a) * (kRecord - 1) + m - 1];
-      if (diffusion_)
-        for (int m = kRecord; m < kRecordAll; ++m) before[m] = previous_diffusion_[static_cast<std::size_t>(a) * (3 * D) + m - kRecord];
-      const double X0 = before[0], X1 = now[0];
-      frozen_[a] = 1;
-      ++frozen_count_;
-      if (X1 > Xf) {
-        // Isolated above the threshold: the element is the particle's rest-frame volume at tau_,
-        // dsigma_mu = (J gamma nu/sigma*) u_mu (covariant, eta component tau^2 u^eta), so that
-        // u.dsigma = nu/sigma as for every element.
-        ++isolated_count_;
-        SurfaceElement el;
-        el.x[0] = tau_;
-        for (int m = 1; m < 4; ++m) el.x[m] = now[m];
-        for (int m = 0; m < 4; ++m) el.u[m] = now[4 + m];
-        el.T = now[8];
-        el.e = now[9];
-        el.P = now[10];
-        el.Pi = now[11];
-        for (int c = 0; c < 10; ++c) el.pi[c] = now[12 + c];
-        for (int X = 0; X < 3; ++X) el.mu[X] = now[22 + X];
-        const double c = Geo::jacobian(tau_) * el.u[0] * P.weight[a] / P.sigma_star[a];
-        el.dsigma[0] = c * el.u[0];
-        for (int m = 1; m < 4; ++m) el.dsigma[m] = -c * el.u[m] * (Coords::is_milne && m == 3 ? tau_ : 1.0);
-        elements_.push_back(el);
-        if (diffusion_) push_element_diffusion(el, now);
-        continue;
-      }
-      const double f = X0 > X1 ? (X0 - Xf) / (X0 - X1) : 1.0;  // fraction of the step
-      SurfaceElement el;
-      el.x[0] = previous_tau_ + f * dtau;
-      for (int m = 1; m < 4; ++m) el.x[m] = before[m] + f * (now[m] - before[m]);
-      for (int m = 1; m < 4; ++m) el.u[m] = before[4 + m] + f * (now[4 + m] - before[4 + m]);
-      el.u[0] = std::sqrt(1.0 + el.u[1] * el.u[1] + el.u[2] * el.u[2] + el.u[3] * el.u[3]);  // u.u = 1
-      el.T = before[8] + f * (now[8] - before[8]);
-      el.e = before[9] + f * (now[9] - before[9]);
-      el.P = before[10] + f * (now[10] - before[10]);
-      el.Pi = before[11] + f * (now[11] - before[11]);
-      for (int c = 0; c < 10; ++c) el.pi[c] = before[12 + c] + f * (now[12 + c] - before[12 + c]);
-      for (int X = 0; X < 3; ++X) el.mu[X] = before[22 + X] + f * (now[22 + X] - before[22 + X]);
-      double grad[D];
-      for (int k = 0; k < D; ++k) grad[k] = gradX[k * n + a];
-      double advection = 0.0;
-      for (int k = 0; k < D; ++k) {
-        grad[k] /= P.sigma_star[a];
-        advection += coordinate_velocity_[k * n + a] * grad[k];
-      }
-      // Lagrangian rate over the step (< 0: the particle cooled through X_f) and the Eulerian
-      // time derivative d_tau X = rate - v^i d_i X.
-      const double rate = (X1 - X0) / dtau;
-      const double dXdtau = rate - advection;
-      // dsigma_mu = J dV n_mu / (-rate), n_mu = -d_mu X: then u^mu dsigma_mu = nu/sigma, the
-      // particle's rest-frame volume, i.e. each particle carries its share through once.
-      const double scale = Geo::jacobian(el.x[0]) * P.weight[a] / P.sigma_star[a] / (-rate);
-      el.dsigma[0] = -dXdtau * scale;
-      el.dsigma[1] = el.dsigma[2] = el.dsigma[3] = 0.0;
-      for (int k = 0; k < D; ++k) el.dsigma[axes_[k]] = -grad[k] * scale;
-      elements_.push_back(el);
-      if (diffusion_) {
-        for (int m = kRecord; m < kRecordAll; ++m) now[m] = before[m] + f * (now[m] - before[m]);
-        push_element_diffusion(el, now);
-      }
-    }
-    previous_tau_ = tau_;
-    detected_step_ = steps_;
-  }
-
-  std::vector<NamedField> freezeout_surface() const override {
-    const std::size_t m = elements_.size();
-    auto field = [&](const char* name, int columns, bool vector) {
-      return NamedField{name, columns, std::vector<double>(m * columns), vector};
-    };
-    NamedField x = field("position", 4, true), ds = field("dsigma", 4, true), u = field("u", 4, true);
-    NamedField T = field("temperature", 1, false), mu = field("chemical_potential", 3, true);
-    NamedField e = field("energy_density", 1, false), P = field("pressure", 1, false);
-    NamedField pi = field("shear_stress", 10, false), Pi = field("bulk_pressure", 1, false);
-    const double hb = units::hbarc;
-    for (std::size_t i = 0; i < m; ++i) {
-      const SurfaceElement& el = elements_[i];
-      for (int c = 0; c < 4; ++c) {
-        x.data[i * 4 + c] = el.x[c];
-        ds.data[i * 4 + c] = el.dsigma[c];
-        u.data[i * 4 + c] = el.u[c];
-      }
-      T.data[i] = el.T * hb;
-      e.data[i] = el.e * hb;
-      P.data[i] = el.P * hb;
-      Pi.data[i] = el.Pi * hb;
-      for (int X = 0; X < 3; ++X) mu.data[i * 3 + X] = el.mu[X] * hb;
-      for (int c = 0; c < 10; ++c) pi.data[i * 10 + c] = el.pi[c] * hb;
-    }
-    std::vector<NamedField> out{x, ds, u, T, mu, e, P, pi, Pi};
-    // Diffusion runs: V_B^mu, V_S^mu, V_Q^mu (tetrad, as u) [1/fm^3], 12 columns per element.
-    if (diffusion_) out.push_back(NamedField{"diffusion_current", 12, element_diffusion_, true});
-    return out;
-  }
+ private:
 
   // ---------------------------------------------------------------- time step and checks
 
@@ -2783,7 +2304,7 @@ class Simulation final : public SimulationBase {
     if (adaptive) smin = std::numeric_limits<double>::infinity();
 #pragma omp parallel for reduction(max : smax, strain) reduction(min : relax, smin) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
-      if (is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
+      if (dead_particles_.is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
       smax = std::max(smax, signal_speed_of(y, L, a));
       if (adaptive) smin = std::min(smin, smoothing_[a]);
       if constexpr (Viscous) {
@@ -2795,7 +2316,7 @@ class Simulation final : public SimulationBase {
     if constexpr (Charged)
       if (diffusion_)
         for (Index a = 0; a < n; ++a)
-          if (!is_dead(a)) relax = std::min(relax, diffusion_relaxation_time_of(a));
+          if (!dead_particles_.is_dead(a)) relax = std::min(relax, diffusion_relaxation_time_of(a));
     StepLimits lim;
     lim.length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) lim.length = std::min(lim.length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);
@@ -2850,7 +2371,7 @@ class Simulation final : public SimulationBase {
     const double* y = particles_.state.data();
     const StateLayout& L = particles_.layout;
     for (Index a = 0; a < n; ++a) {
-      if (is_dead(a)) continue;
+      if (dead_particles_.is_dead(a)) continue;
       if (lim.signal_particle < 0 && signal_speed_of(y, L, a) == lim.signal_speed) lim.signal_particle = user_index(a);
       if constexpr (Viscous) {
         if (lim.relaxation_particle < 0 && ((shear_on_ && particles_.tau_pi[a] == lim.relaxation_time) ||
@@ -3054,7 +2575,7 @@ class Simulation final : public SimulationBase {
   template <class Archive>
   void serialize_header(Archive& a) {
     std::uint64_t magic = 0x7273706853544154ULL;  // "rsphSTAT"
-    std::int32_t version = 1, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
+    std::int32_t version = 2, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
     std::int64_t n = particles_.size();
     std::int32_t sources = sources_ ? sources_->jet_count() + 1 : 0;
     const auto expected = std::make_tuple(magic, version, dimension, milne, viscous, charged, sources);
@@ -3077,13 +2598,9 @@ class Simulation final : public SimulationBase {
     a.io(tau_), a.io(last_dt_), a.io(steps_), a.io(step_start_), a.io(timings_), a.io(initialised_);
     a.io(source_dP_), a.io(source_dN_);
     if (sources_) sources_->serialize_history(a);
-    a.io(dead_), a.io(was_dead_), a.io(dead_totals_), a.io(dead_guess_), a.io(skip_row_), a.io(skip_row_builds_), a.io(dead_count_);
-    a.io(regulated_), a.io(regulator_pending_), a.io(regulator_energy_), a.io(revival_energy_), a.io(revivals_);
-    a.io(revival_rates_), a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
-    a.io(previous_criterion_), a.io(previous_), a.io(frozen_), a.io(frozen_count_), a.io(isolated_count_);
-    a.io(finished_), a.io(step_totals_), a.io(live_weight_), a.io(elements_);
-    a.io(previous_diffusion_), a.io(element_diffusion_);
-    a.io(previous_tau_), a.io(detected_step_), a.io(refreshed_steps_), a.io(refreshed_tau_);
+    a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
+    a.io(finished_), a.io(refreshed_steps_), a.io(refreshed_tau_);
+    regulator_.serialize(a), dead_particles_.serialize(a), freezeout_.serialize(a), conservation_table_.serialize(a);
     a.io(shock_);
     // Charged EoS: the previous s (warm start), the ladder's per-particle rung-change counts and
     // entropy, and its pending moves (the rung itself is particles_.eos_rung). The step-redo
@@ -3112,14 +2629,10 @@ class Simulation final : public SimulationBase {
   double step_start_ = 0.0;                     ///< tau at the start of the current step
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
-  bool skip_dead_ = false;                      ///< freezeout.skip_dead: stop evolving dead particles
-  std::vector<std::uint8_t> dead_, dead_scratch_, was_dead_;
-  std::vector<Index> dead_cluster_;  ///< mark_dead's union-find roots
-  std::vector<double> dead_totals_;  ///< energy and momentum of each dead particle at its death (stride n)
-  std::vector<double> dead_guess_;   ///< charged EoS: the warm start each dead particle died with (swap_dead_guess)
-  std::vector<std::uint8_t> skip_row_;  ///< rows the pair passes skip (rows_to_skip)
-  std::int64_t skip_row_builds_ = -1;   ///< the list build skip_row_ belongs to
-  Index dead_count_ = 0;
+  DeadParticles<D, Coords, Viscous, Charged> dead_particles_;  ///< freezeout.skip_dead
+  FreezeoutTracking<D, Coords, Viscous, Charged> freezeout_;  ///< freeze-out surface (freezeout.*)
+  Regulator<D, Coords, Viscous, Charged> regulator_;  ///< hydro.regulator
+  ConservationTable<D, Coords, Viscous, Charged> conservation_table_;  ///< runs with sources: the per-step totals
   DiffusionTransport diffusion_transport_;
   TransportSettings transport_;
   Kernel kernel_;
@@ -3140,7 +2653,6 @@ class Simulation final : public SimulationBase {
   bool adaptive_ = false;             ///< sph.adaptive_h.enabled
   double s_lo_ = 0.5, s_hi_ = 4.0;    ///< sph.adaptive_h.h_min, h_max
   double s_start_ = 1.0;              ///< sph.adaptive_h.growth_start^(1/D)
-  bool isolation_all_ = false;        ///< freezeout.isolation all
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change
@@ -3149,12 +2661,6 @@ class Simulation final : public SimulationBase {
   double tau_;
   double last_dt_ = 0.0;
   long steps_ = 0;
-  long regulated_ = 0;
-  std::vector<double> regulator_pending_;  ///< nu Delta T^{tau tau} of the last regulation, per particle
-  double regulator_energy_ = 0.0;          ///< cumulative (internal units; Conservation::regulator_energy)
-  double revival_energy_ = 0.0;            ///< cumulative (internal units; Conservation::revival_energy)
-  long revivals_ = 0;                      ///< dead particles that came back to life
-  std::vector<double> revival_rates_;      ///< coordinate velocities of mark_dead's extra density pass
   // Charged EoS families (charged_thermo_pass), per particle: s of the previous solution; the
   // entropy a ladder rung change added within the current step (specific, folded into the state
   // after it); cumulative rung changes and the entropy they added (nu Delta S; snapshot fields).
@@ -3167,25 +2673,10 @@ class Simulation final : public SimulationBase {
   int eos_pass_ = 0;
   bool eos_late_ = false;
   std::vector<double> correction_ugrad_;   ///< sph.gradient_correction: the difference sums of u_hat (D*D n)
-  std::vector<double> previous_criterion_;  ///< the criterion per particle at the previous check
-  std::vector<float> previous_;         ///< the other kRecord - 1 values per particle (store_record)
-  std::vector<unsigned char> frozen_;   ///< 1 once a particle has crossed (or started below)
-  Index frozen_count_ = 0;              ///< number of 1s in frozen_
-  long isolated_count_ = 0;             ///< of those, frozen out because isolated above the threshold
   bool finished_ = false;               ///< stop_when_frozen: every particle has frozen out
-  std::vector<Conservation> step_totals_;  ///< runs with sources: the per-step totals
   std::vector<double> totals_scratch_;  ///< per-particle terms of totals()
-  std::vector<double> live_weight_;     ///< freeze-out runs: sum over other unfrozen b of nu_b W_ab
   std::vector<double> deconvolution_;   ///< sph.gradient_deconvolution: smoothing residual, D*D n
   std::vector<std::uint8_t> correction_usable_;  ///< sph.gradient_deconvolution: linear correction applied
-  std::vector<SurfaceElement> elements_;
-  std::vector<float> previous_diffusion_;   ///< diffusion runs: V_X^k of the previous check, 3 D per particle
-  std::vector<double> element_diffusion_;   ///< diffusion runs: V_X^mu of each element, 12 per element (tetrad)
-  std::vector<Index> crossing_;                 ///< scratch of detect_crossings
-  std::vector<unsigned char> crossing_wanted_;  ///< scratch of detect_crossings
-  std::vector<double> crossing_value_, crossing_gradient_;  ///< scratch of detect_crossings
-  double previous_tau_ = 0.0;
-  long detected_step_ = -1;
   long refreshed_steps_ = -1;
   double refreshed_tau_ = std::numeric_limits<double>::quiet_NaN();
   bool initialised_ = false;
