@@ -41,6 +41,7 @@
 #include "features/dead_particles.hpp"
 #include "features/freezeout_tracking.hpp"
 #include "features/regulator.hpp"
+#include "features/source_coupling.hpp"
 
 namespace relsph {
 namespace detail {
@@ -64,6 +65,7 @@ class Simulation final : public SimulationBase {
   friend class DeadParticles<D, Coords, Viscous, Charged>;
   friend class FreezeoutTracking<D, Coords, Viscous, Charged>;
   friend class ConservationTable<D, Coords, Viscous, Charged>;
+  friend class SourceCoupling<D, Coords, Viscous, Charged>;
 
  public:
   Simulation(const Settings& settings, EquationOfState eos, std::optional<ChargedEquationOfState> charged_eos,
@@ -124,7 +126,7 @@ class Simulation final : public SimulationBase {
                         kChargeNames[X] + " = " + format_number(c) + " but charge " + kChargeNames[X] +
                         " is not evolved (hydro.charges)");
         }
-    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), sources_ ? sources_->global_count() : 0, diffusion_,
+    particles_.resize(D, n, Viscous, Charged, ceos_.has_value(), source_coupling_.active() ? source_coupling_.set().global_count() : 0, diffusion_,
                       adaptive_);
     if constexpr (Viscous) {  // relaxation times only of the stresses evolved (cfl_step, snapshots)
       if (!shear_on_) std::vector<double>().swap(particles_.tau_pi);
@@ -212,12 +214,7 @@ class Simulation final : public SimulationBase {
           eos_);
     }
     L.globals(y)[kLongitudinalWork] = 0.0;
-    if (sources_) {
-      sources_->initial_globals(L.globals(y) + kNumGlobals);
-      sources_->clear_history();
-      source_dP_.assign(static_cast<std::size_t>(D + 1) * n, 0.0);
-      source_dN_.assign(static_cast<std::size_t>(3) * n, 0.0);
-    }
+    source_coupling_.on_initialise(*this, y);
     step_start_ = tau_;
     if constexpr (Viscous) initialise_viscous(shear_stress, bulk_pressure, navier_stokes);
     steps_ = 0;
@@ -253,11 +250,11 @@ class Simulation final : public SimulationBase {
         if (settings_.time.dt > 0.0) check_fixed_step(settings_.time.dt);
         double dt = settings_.time.dt > 0.0 ? settings_.time.dt : cfl_step();
         // No jet may lose more in the first stage than it has (sources.hpp, JET EXHAUSTION).
-        const double jet_limit = sources_ ? sources_->jet_step_limit() : std::numeric_limits<double>::infinity();
+        const double jet_limit = source_coupling_.active() ? source_coupling_.set().jet_step_limit() : std::numeric_limits<double>::infinity();
         dt = std::min(dt, jet_limit);
         // Land on the next switch-on/off of a source, so piecewise-constant rates integrate exactly.
-        if (sources_) {
-          const double next = sources_->next_event_time(tau_);
+        if (source_coupling_.active()) {
+          const double next = source_coupling_.set().next_event_time(tau_);
           if (next < tau_target && next < tau_ + dt * (1.0 + 1e-12)) {
             dt = next - tau_;
             event = next;
@@ -287,13 +284,13 @@ class Simulation final : public SimulationBase {
         ~StepGuard() {
           if (set) set->end_step();
         }
-      } guard{sources_ ? &*sources_ : nullptr};
-      if (sources_)
-        sources_->begin_step(particles_.layout.globals(particles_.state.data()) + kNumGlobals,
+      } guard{source_coupling_.active() ? &source_coupling_.set() : nullptr};
+      if (source_coupling_.active())
+        source_coupling_.set().begin_step(particles_.layout.globals(particles_.state.data()) + kNumGlobals,
                              settings_.time.dt > 0.0 ? settings_.time.dt : last_dt_);
       auto chosen_dt = [&](double t) {
         const double dt = choose_dt(t);
-        if (sources_) sources_->set_step_length(dt);
+        if (source_coupling_.active()) source_coupling_.set().set_step_length(dt);
         return dt;
       };
       const double dt = integrator_.step(tau_, particles_.state, rhs, chosen_dt);
@@ -312,7 +309,7 @@ class Simulation final : public SimulationBase {
         eos_pass_ = 0;
         eos_late_ = false;
         integrator_.step(tau_, particles_.state, rhs, [&](double) {
-          if (sources_) sources_->set_step_length(dt);
+          if (source_coupling_.active()) source_coupling_.set().set_step_length(dt);
           return dt;
         });
       }
@@ -337,7 +334,7 @@ class Simulation final : public SimulationBase {
     regulator_.flush(*this);
     freezeout_.on_step_start(*this, y);
     dead_particles_.on_step_start(*this, y);
-    if (sources_ && sources_->jet_count() > 0) record_sources(y);
+    source_coupling_.on_step_start(*this, y);
     conservation_table_.on_step_start(*this, y);
   }
   /// After a complete step: the state is checked (a failure names the particle), then regulated.
@@ -368,7 +365,7 @@ class Simulation final : public SimulationBase {
     require_initialised();
     const double* y = particles_.state.data();
     refresh(y);
-    if (sources_ && sources_->jet_count() > 0) record_sources(y);  // the jets at the snapshot time
+    if (source_coupling_.active() && source_coupling_.set().jet_count() > 0) source_coupling_.record_sources(*this, y);  // the jets at the snapshot time
     const Index n = particles_.size();
     const StateLayout& L = particles_.layout;
     std::vector<NamedField> out;
@@ -446,7 +443,7 @@ class Simulation final : public SimulationBase {
     refresh(y);
     Conservation c = totals(y);
     // the per-step table gets this row too, so that its rows at snapshot times are these
-    if (sources_) conservation_table_.append(c);
+    if (source_coupling_.active()) conservation_table_.append(c);
     return c;
   }
 
@@ -522,17 +519,17 @@ class Simulation final : public SimulationBase {
         for (Index a = 0; a < n; ++a) total += particles_.weight[a] * N[a];
         c.charges[X] = total;
       }
-    if (sources_) {
+    if (source_coupling_.active()) {
       const double* gl = L.globals(y) + kNumGlobals;
       c.sources = true;
-      c.deposited_energy = gl[sources_->deposited_energy_slot()] * units::hbarc;
+      c.deposited_energy = gl[source_coupling_.set().deposited_energy_slot()] * units::hbarc;
       for (int k = 0; k < D; ++k) {
         // the eta component is the tetrad one (tau T^{0 eta}); times tau, like momentum[eta]
         const double scale = (k == kEta) ? tau_ : 1.0;
-        c.deposited_momentum.push_back(gl[sources_->deposited_momentum_slot(k)] * units::hbarc * scale);
+        c.deposited_momentum.push_back(gl[source_coupling_.set().deposited_momentum_slot(k)] * units::hbarc * scale);
       }
-      for (int X = 0; X < 3; ++X) c.deposited_charges[X] = gl[sources_->deposited_charge_slot(X)];
-      for (int j = 0; j < sources_->jet_count(); ++j) c.jet_energy.push_back(gl[sources_->jet_energy_slot(j)] * units::hbarc);
+      for (int X = 0; X < 3; ++X) c.deposited_charges[X] = gl[source_coupling_.set().deposited_charge_slot(X)];
+      for (int j = 0; j < source_coupling_.set().jet_count(); ++j) c.jet_energy.push_back(gl[source_coupling_.set().jet_energy_slot(j)] * units::hbarc);
     }
     return c;
   }
@@ -593,8 +590,7 @@ class Simulation final : public SimulationBase {
     dead_particles_.memory(add);
     add("particles.particle_id", particle_id_);
     add("pair_factors.pair_factors", pair_factors_);
-    add("sources.dP", source_dP_);
-    add("sources.dN", source_dN_);
+    source_coupling_.memory(add);
     add("particles.smoothing", smoothing_);
     return m;
   }
@@ -1370,7 +1366,7 @@ class Simulation final : public SimulationBase {
     // which the update pass then reads and overwrites particle by particle (no extra array).
     if constexpr (Viscous) stress_divergence_pass(y, tau, dydt);
     else pressure_gradient_pass(y, tau, dydt);
-    if (sources_) source_pass(tau, y, dydt);
+    if (source_coupling_.active()) source_coupling_.source_pass(*this, tau, y, dydt);
     if constexpr (Charged)
       if (diffusion_) diffusion_pass(tau, y);
     const double t4 = omp_get_wtime();
@@ -1396,65 +1392,6 @@ class Simulation final : public SimulationBase {
 
   // ---------------------------------------------------------------- sources
 
-  SourceInput source_input(const double* y) const {
-    const StateLayout& L = particles_.layout;
-    SourceInput in;
-    in.n = particles_.size();
-    for (int k = 0; k < D; ++k) {
-      in.position[k] = L.position(y, k);
-      in.u_hat[k] = L.u(y, k);
-    }
-    in.gamma = particles_.gamma.data();
-    in.weight = particles_.weight.data();
-    in.sigma_star = particles_.sigma_star.data();
-    in.entropy_density = particles_.entropy_density.data();
-    in.temperature = particles_.temperature.data();
-    // Jets couple to the fluid that has not frozen out (sources.hpp); frozen_ changes only at
-    // step starts, so every stage of a step sees the same medium.
-    in.frozen = freezeout_.frozen_flags(in.n);
-    in.h = settings_.sph.h;
-    in.h_eta = settings_.sph.h_eta;
-    if (adaptive_ && smoothing_.size() == static_cast<std::size_t>(in.n)) in.smoothing = smoothing_.data();
-    return in;
-  }
-
-  /// Per-particle source rates of the state y at tau (after the density and thermo passes):
-  /// dP (1 + D arrays) and dN (3 arrays) into scratch, the source globals' rates into dydt.
-  void source_pass(double tau, const double* y, double* dydt) {
-    const Index n = particles_.size();
-    const StateLayout& L = particles_.layout;
-    double* dP[4] = {nullptr, nullptr, nullptr, nullptr};
-    for (int m = 0; m <= D; ++m) dP[m] = source_dP_.data() + static_cast<std::size_t>(m) * n;
-    double* dN[3] = {nullptr, nullptr, nullptr};
-    for (int X = 0; X < 3; ++X)
-      if (charge_on_[X]) dN[X] = source_dN_.data() + static_cast<std::size_t>(X) * n;
-    sources_->rates(tau, step_start_, source_input(y), L.globals(y) + kNumGlobals, L.globals(dydt) + kNumGlobals, dP,
-                    dN);
-  }
-
-  /// One record per jet at tau_ (once: a snapshot and the next step's start share a time).
-  void record_sources(const double* y) {
-    if (!sources_->history().empty() && sources_->history().back().tau == tau_) return;
-    sources_->record(tau_, source_input(y), particles_.layout.globals(y) + kNumGlobals);
-  }
-
-  void set_sources(const std::vector<JetSource>& jets, const std::vector<FileDeposit>& deposits) override {
-    if (initialised_) throw Error("sources must be set before initialise()");
-    if (jets.empty() && deposits.empty()) {
-      sources_.reset();
-      return;
-    }
-    SourceGeometry g;
-    g.dimension = D;
-    g.milne = Coords::is_milne;
-    for (int X = 0; X < 3; ++X) g.charge_evolved[X] = charge_on_[X];
-    sources_.emplace(g, jets, deposits);
-  }
-
-  std::vector<JetRecord> source_history() const override {
-    return sources_ ? sources_->history() : std::vector<JetRecord>{};
-  }
-
   /// Specific rates from the sources for particle a: dS/dtau and dN_X/dtau (sources.hpp):
   /// dS = (u_mu dP^mu - sum mu_X dN_X)/(nu T), dN_X = dN_X/nu.
   /// Diffusion adds dN_X (from the current divergence) with dS = -sum (mu_X/T) dN_X: in the
@@ -1464,9 +1401,9 @@ class Simulation final : public SimulationBase {
     const StateLayout& L = particles_.layout;
     const double nu = particles_.weight[a];
     double udP = 0.0;
-    if (sources_) {
-      udP = particles_.gamma[a] * source_dP_[a];
-      for (int k = 0; k < D; ++k) udP -= L.u(y, k)[a] * source_dP_[static_cast<std::size_t>(k + 1) * n + a];
+    if (source_coupling_.active()) {
+      udP = particles_.gamma[a] * source_coupling_.dP()[a];
+      for (int k = 0; k < D; ++k) udP -= L.u(y, k)[a] * source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a];
     }
     double mudN = 0.0;
     for (int X = 0; X < 3; ++X) {
@@ -1474,9 +1411,9 @@ class Simulation final : public SimulationBase {
       if constexpr (Charged) {
         if (charge_on_[X]) {
           const double mu = particles_.chemical_potential[static_cast<std::size_t>(X) * n + a];
-          if (sources_) {
-            dN[X] = source_dN_[static_cast<std::size_t>(X) * n + a] / nu;
-            mudN += mu * source_dN_[static_cast<std::size_t>(X) * n + a];
+          if (source_coupling_.active()) {
+            dN[X] = source_coupling_.dN()[static_cast<std::size_t>(X) * n + a] / nu;
+            mudN += mu * source_coupling_.dN()[static_cast<std::size_t>(X) * n + a];
           }
           if (diffusion_) {
             const double d = particles_.diffusion_rate[static_cast<std::size_t>(X) * n + a];
@@ -1698,7 +1635,7 @@ class Simulation final : public SimulationBase {
     }
     double* dS = L.specific_entropy(dydt);
     const auto& P = particles_;
-    const bool src = sources_.has_value() || diffusion_;
+    const bool src = source_coupling_.active() || diffusion_;
     // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
     // any thread count; dead particles do no work).
     work_terms_.assign(static_cast<std::size_t>(n), 0.0);
@@ -1736,7 +1673,7 @@ class Simulation final : public SimulationBase {
         // F_k = -J grad_hat_k P / sigma*; along eta grad_hat = (1/tau) d_eta.
         const double G = du[k][a];  // the force pass's result, overwritten below
         double force = k == kEta ? -G : -J * G;
-        if (sources_) force += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
+        if (source_coupling_.active()) force += source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
         r[k] = force / w - cs2 * u[k] * expansion;
         if (src || shock_on_) r[k] -= u[k] * src_X / w;
         if (k == kEta) r[k] -= u[k] * inv_tau;
@@ -2113,7 +2050,7 @@ class Simulation final : public SimulationBase {
     const Index n = particles_.size();
     const double J = Geo::jacobian(tau);
     auto& P = particles_;
-    const bool src = sources_.has_value() || diffusion_;
+    const bool src = source_coupling_.active() || diffusion_;
     // The longitudinal work rate: per-particle terms summed in particle order (the same bits for
     // any thread count; dead particles do no work).
     work_terms_.assign(static_cast<std::size_t>(n), 0.0);
@@ -2134,7 +2071,7 @@ class Simulation final : public SimulationBase {
         const int t = axes_[k];
         force[t - 1] = -J * L.u(dydt, k)[a];  // the force pass's result (overwritten below)
         if (Coords::is_milne && t == 3) force[2] -= Q[2] / tau;  // -T^{03}/sigma* (geometry)
-        if (sources_) force[t - 1] += source_dP_[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
+        if (source_coupling_.active()) force[t - 1] += source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
       }
       double acc[3];
       viscous::ParticleRates r;
@@ -2285,6 +2222,10 @@ class Simulation final : public SimulationBase {
   }
 
  public:
+  void set_sources(const std::vector<JetSource>& jets, const std::vector<FileDeposit>& deposits) override {
+    source_coupling_.set_sources(*this, jets, deposits);
+  }
+  std::vector<JetRecord> source_history() const override { return source_coupling_.source_history(); }
   std::vector<NamedField> freezeout_surface() const override { return freezeout_.freezeout_surface(*this); }
 
  private:
@@ -2577,7 +2518,7 @@ class Simulation final : public SimulationBase {
     std::uint64_t magic = 0x7273706853544154ULL;  // "rsphSTAT"
     std::int32_t version = 2, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
     std::int64_t n = particles_.size();
-    std::int32_t sources = sources_ ? sources_->jet_count() + 1 : 0;
+    std::int32_t sources = source_coupling_.active() ? source_coupling_.set().jet_count() + 1 : 0;
     const auto expected = std::make_tuple(magic, version, dimension, milne, viscous, charged, sources);
     a.io(magic), a.io(version), a.io(dimension), a.io(milne), a.io(viscous), a.io(charged), a.io(sources);
     if (Archive::reading && std::make_tuple(magic, version, dimension, milne, viscous, charged, sources) != expected)
@@ -2596,8 +2537,7 @@ class Simulation final : public SimulationBase {
   void serialize_state(Archive& a) {
     a.io(particles_), a.io(neighbours_), a.io(particle_id_);
     a.io(tau_), a.io(last_dt_), a.io(steps_), a.io(step_start_), a.io(timings_), a.io(initialised_);
-    a.io(source_dP_), a.io(source_dN_);
-    if (sources_) sources_->serialize_history(a);
+    source_coupling_.serialize(a);
     a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
     a.io(finished_), a.io(refreshed_steps_), a.io(refreshed_tau_);
     regulator_.serialize(a), dead_particles_.serialize(a), freezeout_.serialize(a), conservation_table_.serialize(a);
@@ -2624,8 +2564,6 @@ class Simulation final : public SimulationBase {
   std::vector<double> shock_;
   EquationOfState eos_;                         ///< closed-form uncharged EoS (when ceos_ is empty)
   std::optional<ChargedEquationOfState> ceos_;  ///< charged family, if the run uses one
-  std::optional<SourceSet> sources_;            ///< source terms, if any (no source work otherwise)
-  std::vector<double> source_dP_, source_dN_;   ///< per-particle source rates of the last evaluation
   double step_start_ = 0.0;                     ///< tau at the start of the current step
   bool charge_on_[3] = {false, false, false};   ///< B, S, Q evolved
   bool diffusion_ = false;                      ///< charge diffusion currents evolved
@@ -2633,6 +2571,7 @@ class Simulation final : public SimulationBase {
   FreezeoutTracking<D, Coords, Viscous, Charged> freezeout_;  ///< freeze-out surface (freezeout.*)
   Regulator<D, Coords, Viscous, Charged> regulator_;  ///< hydro.regulator
   ConservationTable<D, Coords, Viscous, Charged> conservation_table_;  ///< runs with sources: the per-step totals
+  SourceCoupling<D, Coords, Viscous, Charged> source_coupling_;  ///< source terms (sources.*), if any
   DiffusionTransport diffusion_transport_;
   TransportSettings transport_;
   Kernel kernel_;

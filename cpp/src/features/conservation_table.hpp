@@ -19,7 +19,7 @@ class ConservationTable {
   /// An O(N) reduction of the state just evaluated. With skip_dead, dead particles enter with
   /// the thermodynamics of their last evaluation.
   void on_step_start(Sim& sim, const double* y) {
-    if (!sim.sources_ || (!rows_.empty() && rows_.back().tau == sim.tau_)) return;
+    if (!sim.source_coupling_.active() || (!rows_.empty() && rows_.back().tau == sim.tau_)) return;
     append(sim.totals(y));
   }
   /// One row per time: a snapshot and the next step's start share theirs, and the snapshot's

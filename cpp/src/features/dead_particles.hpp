@@ -105,12 +105,12 @@ class DeadParticles {
     live.assign(n, 0);
     for (Index a = 0; a < n; ++a)
       if (!frozen[a]) live[find(a)] = 1;
-    if (sim.sources_ && sim.source_dP_.size() >= static_cast<std::size_t>(n))
+    if (const double* dP = sim.source_coupling_.dP())
       for (Index a = 0; a < n; ++a)
-        if (sim.source_dP_[a] != 0.0) live[find(a)] = 1;
-    if (sim.sources_ && sim.source_dN_.size() >= static_cast<std::size_t>(3 * n))
+        if (dP[a] != 0.0) live[find(a)] = 1;
+    if (const double* dN = sim.source_coupling_.dN())
       for (Index a = 0; a < 3 * n; ++a)
-        if (sim.source_dN_[a] != 0.0) live[find(a % n)] = 1;
+        if (dN[a] != 0.0) live[find(a % n)] = 1;
     Index count = 0;
     for (Index a = 0; a < n; ++a) {
       dead_[a] = frozen[a] && !live[find(a)];
@@ -199,7 +199,7 @@ class DeadParticles {
   /// refresh(), which evaluates every particle) or with sources (their deposition weights read
   /// sigma* of every particle).
   const std::uint8_t* rows_to_skip(const Sim& sim) const {
-    if (!skip_dead_ || sim.sources_ || skip_row_.size() != static_cast<std::size_t>(sim.particles_.size()) ||
+    if (!skip_dead_ || sim.source_coupling_.active() || skip_row_.size() != static_cast<std::size_t>(sim.particles_.size()) ||
         skip_row_builds_ != sim.neighbours_.builds())
       return nullptr;
     return skip_row_.data();

@@ -1,8 +1,8 @@
 #pragma once
 /// Features of a run that are not the evolution itself, as components the simulation owns by
 /// value (so that clone() and checkpoints copy them with it): freeze-out tracking, dead particles
-/// (freezeout.skip_dead), the stress regulator (hydro.regulator) and the per-step conservation
-/// table. Each is a class template on the simulation's layout parameters with the same hooks,
+/// (freezeout.skip_dead), the stress regulator (hydro.regulator), the coupling to source terms
+/// and the per-step conservation table. Each is a class template on the simulation's layout parameters with the same hooks,
 /// called by Simulation at fixed points of a step (advance only advances):
 ///
 ///   on_initialise(sim, y)    the initial state y at tau0 has been evaluated
