@@ -9,7 +9,7 @@
 # viscous entropy production measured below; relsph.analysis.calibration.energy_normalisation).
 # Measured at 24.36 (benchmarks/adaptive_h.py --realistic, one thread, 2026-12-24; docs/performance.md,
 # "Adaptive smoothing lengths"): 2670 particles, status ok, every particle frozen out;
-#   as below (sph.adaptive_h, freezeout.isolation all): 616 steps to tau = 12.53 fm/c, CPU 30 s,
+#   as below (the defaults for a state read from a file: sph.adaptive_h on, freezeout.isolation all): 616 steps to tau = 12.53 fm/c, CPU 30 s,
 #   energy + longitudinal work +5.6e-4, entropy +29.6 %, surface 2109 elements, none isolated,
 #   hottest 0.1500 GeV (with isolation live: 117 (5.5 %) isolated, hottest 0.1525 GeV);
 #   with a fixed h (sph.adaptive_h.enabled false): 367 steps to 10.67 fm/c, CPU 15 s, +7.6e-5,
@@ -26,8 +26,6 @@ initial_conditions:
   interpretation: energy_density
   energy_cutoff: 0.001           # GeV/fm^3, on the free-streamed energy density
   free_streaming: {tau_fs: 0.6}  # fm/c; the hydro starts from the Landau-matched e, u, pi, Pi
-sph:
-  adaptive_h: {enabled: true}    # h follows the particles once their volume has doubled (growth_start 2)
 eos:
   type: lattice
 hydro:
@@ -37,7 +35,6 @@ hydro:
   initial: auto                  # = analytic: pi from free streaming (the Navier-Stokes start fails today)
 freezeout:
   temperature: 0.15              # GeV
-  isolation: all                 # frozen-out neighbours still count as fluid: hot particles go on until they cross
   stop_when_frozen: true
 time:
   tau_end: 30.0                  # fm/c; the run ends earlier, once every particle froze out

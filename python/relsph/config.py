@@ -359,10 +359,12 @@ class ShockCapturingConfig(_Section):
 class AdaptiveHConfig(_Section):
     """Per-particle smoothing lengths that follow each particle's volume (docs/physics.md §5.1)."""
 
-    enabled: bool = Field(
-        False,
+    enabled: Union[bool, Literal["auto"]] = Field(
+        "auto",
         description="h_a = s_a h, h_eta_a = s_a h_eta with s_a = 1 at tau0 and s_a^D following the particle's "
-        "coordinate volume nu/sigma* (constant neighbour number); pairs use (h_a + h_b)/2",
+        "coordinate volume nu/sigma* (constant neighbour number); pairs use (h_a + h_b)/2. auto: on for "
+        "Milne initial states read from files (heavy-ion events), off for the built-in smooth states and "
+        "Cartesian ones",
     )
     h_min: float = Field(0.5, gt=0, le=1, description="lower bound of h_a/h")
     h_max: float = Field(4.0, ge=1, description="upper bound of h_a/h")
@@ -520,10 +522,11 @@ class FreezeoutConfig(_Section):
         description="end the run once every particle has frozen out (before time.tau_end; the last "
         "snapshot is written then)",
     )
-    isolation: Literal["live", "all"] = Field(
-        "live",
+    isolation: Literal["live", "all", "auto"] = Field(
+        "auto",
         description="a particle above the threshold freezes out isolated when the other unfrozen (live) "
-        "or all other particles in its kernel weigh less than itself",
+        "or all other particles in its kernel weigh less than itself; auto: all with adaptive smoothing "
+        "lengths, live with a fixed h",
     )
 
     @model_validator(mode="after")
@@ -840,6 +843,12 @@ def axes_used(dimension: int, coordinates: str) -> tuple[bool, bool]:
     return True, False
 
 
+#: Initial-condition types read from files made by other tools or by hand (event-by-event
+#: states): sph.adaptive_h.enabled auto turns adaptive smoothing lengths on for them in Milne
+#: coordinates.
+FILE_STATES = ("trento", "ccake", "grid3d", "file")
+
+
 class RunConfig(_Section):
     dimension: Literal[1, 2, 3] = 2
     coordinates: Literal["milne", "cartesian"] = "milne"
@@ -857,6 +866,26 @@ class RunConfig(_Section):
     @classmethod
     def _int_dimension(cls, value: Any) -> int:
         return int(value)
+
+    @property
+    def adaptive_h(self) -> bool:
+        """sph.adaptive_h.enabled with auto resolved: on for the events of heavy-ion collisions,
+        the Milne initial states read from files (:data:`FILE_STATES`: TRENTo, CCAKE, 3D grids,
+        grid files -- lumpy, with dilute edges, whose expanding fluid thins out inside a fixed
+        kernel); off for the built-in smooth states and for Cartesian states (shock tubes and other
+        test set-ups), whose fixed-h results conserve energy exactly and converge as measured
+        (docs/physics.md §5.1, docs/config.md)."""
+        enabled = self.sph.adaptive_h.enabled
+        if enabled == "auto":
+            return self.initial_conditions.type in FILE_STATES and self.coordinates == "milne"
+        return bool(enabled)
+
+    @property
+    def isolation(self) -> str:
+        """freezeout.isolation with auto resolved: all with adaptive smoothing lengths, live with a
+        fixed h (where the thinned-out edge is truly alone)."""
+        mode = self.freezeout.isolation
+        return ("all" if self.adaptive_h else "live") if mode == "auto" else mode
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "RunConfig":

@@ -55,6 +55,14 @@ def _freezeout_value(cfg: "RunConfig") -> float:
     return cfg.freezeout.value
 
 
+def _adaptive_h(cfg: "RunConfig") -> bool:
+    return cfg.adaptive_h
+
+
+def _isolation(cfg: "RunConfig") -> str:
+    return cfg.isolation
+
+
 def _kappa(cfg: "RunConfig") -> list[float]:
     return cfg.hydro.diffusion.matrix()
 
@@ -86,7 +94,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
     EngineField("sph.shock_capturing.conductivity", "sph.shock_capturing.conductivity", "",
                 "artificial conductivity kappa (diffusion of e/sigma, times the switch alpha_a/alpha); 0 = off"),
     EngineField("sph.adaptive_h.enabled", "sph.adaptive_h.enabled", "",
-                "per-particle smoothing lengths following each particle's volume"),
+                "per-particle smoothing lengths following each particle's volume", derive=_adaptive_h,
+                default_from="auto: on for Milne initial states read from files"),
     EngineField("sph.adaptive_h.h_min", "sph.adaptive_h.h_min", "", "lower bound of h_a/h"),
     EngineField("sph.adaptive_h.h_max", "sph.adaptive_h.h_max", "", "upper bound of h_a/h"),
     EngineField("sph.adaptive_h.growth_start", "sph.adaptive_h.growth_start", "",
@@ -164,7 +173,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
     EngineField("freezeout.stop_when_frozen", "freezeout.stop_when_frozen", "",
                 "end the run once every particle has frozen out"),
     EngineField("freezeout.isolation", "freezeout.isolation", "",
-                "isolated when the other live (or all other) particles weigh less than the particle"),
+                "isolated when the other live (or all other) particles weigh less than the particle",
+                derive=_isolation, default_from="auto: all with adaptive h, else live"),
 )
 
 

@@ -22,6 +22,14 @@ def adaptive(cfg: dict[str, Any], **bounds: float) -> dict[str, Any]:
     return out
 
 
+def fixed_h(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The configuration with a fixed h (the default auto turns adaptive h on for TRENTo-format
+    states: sph.adaptive_h.enabled auto)."""
+    out = copy.deepcopy(cfg)
+    out.setdefault("sph", {})["adaptive_h"] = {"enabled": False}
+    return out
+
+
 def engine(cfg: dict[str, Any], initialise: bool = True) -> Any:
     """An (initialised) engine for a configuration dict (what run_simulation builds)."""
     from relsph.config import config_from_dict
@@ -60,7 +68,7 @@ def test_pinned_factor_reproduces_fixed_h_bit_for_bit(tmp_path: Path) -> None:
     for hydro, tau_end in ((None, 1.5), ({"shear": {"model": "constant", "eta_over_s": 0.2}}, 0.8)):
         cfg = trento_run(event, tau_end, hydro)
         cfg["output"]["times"] = [0.7, tau_end]
-        fixed = run_config(cfg, tmp_path / "fixed.h5")
+        fixed = run_config(fixed_h(cfg), tmp_path / "fixed.h5")
         pinned = run_config(adaptive(cfg, h_min=1.0, h_max=1.0), tmp_path / "pinned.h5")
         same_bits(fixed, pinned)
 
@@ -224,7 +232,7 @@ def central_event(tmp_path: Path) -> tuple[Path, float, float]:
 @pytest.mark.slow
 def test_lumpy_event_freezes_out_resolved(tmp_path: Path) -> None:
     """A lumpy TRENTo-format (2+1)D Milne event (central_event), ideal, run to full freeze-out at
-    T = 0.15 GeV with fixed and adaptive h. Measured: fixed 519 elements, 5.0 % isolated, hottest
+    T = 0.15 GeV with fixed and adaptive h (freezeout.isolation live in both). Measured: fixed 519 elements, 5.0 % isolated, hottest
     0.1695 GeV, energy + work +1.3e-3, 59 steps; adaptive 3.5 % isolated, hottest 0.1684 GeV,
     +2.0e-3, 58 steps; momentum 1.3e-5 of E in both."""
     event, step, extent = central_event(tmp_path)
@@ -232,9 +240,9 @@ def test_lumpy_event_freezes_out_resolved(tmp_path: Path) -> None:
     for adapt in (False, True):
         cfg = trento_run(event, 30.0)
         cfg["initial_conditions"].update(grid_spacing=step, grid_max=extent)
-        cfg["freezeout"] = {"temperature": 0.15, "stop_when_frozen": True}
+        cfg["freezeout"] = {"temperature": 0.15, "stop_when_frozen": True, "isolation": "live"}
         cfg["output"]["times"] = [1.0]
-        run = run_config(adaptive(cfg) if adapt else cfg, tmp_path / f"event_{adapt}.h5")
+        run = run_config(adaptive(cfg) if adapt else fixed_h(cfg), tmp_path / f"event_{adapt}.h5")
         assert run.result.status == "ok" and run.result.frozen_out and run.result.particles == 798
         assert run.momentum_drift() < 5e-5
         numbers[adapt] = surface_numbers(run)
@@ -269,6 +277,30 @@ def test_isolation_all_lets_hot_particles_cross(tmp_path: Path) -> None:
     assert every["isolated"] == 0.0
     assert every["hottest"] < 1.001 * 0.15 < live["hottest"]
     assert abs(every["energy"]) < 3e-3
+
+
+def test_defaults_of_a_trento_event_are_adaptive_h_and_isolation_all(tmp_path: Path) -> None:
+    """sph.adaptive_h.enabled auto and freezeout.isolation auto: a TRENTo-format (Milne, from a
+    file) event runs with adaptive h (growth_start 2) and isolation all, bit for bit as with both
+    set; the built-in Gubser state keeps the fixed h and live."""
+    from relsph import _core
+    from relsph.config import config_from_dict
+    from relsph.schema import make_settings
+
+    event = trento_event(tmp_path)
+    cfg = trento_run(event, 1.2)
+    cfg["freezeout"] = {"temperature": 0.15}
+    s = make_settings(config_from_dict(cfg), _core)
+    assert s.sph.adaptive_h.enabled and s.sph.adaptive_h.growth_start == 2.0 and s.freezeout.isolation == "all"
+    gubser = make_settings(config_from_dict({"initial_conditions": {"type": "gubser"}, "freezeout": {"temperature": 0.15}}), _core)
+    assert not gubser.sph.adaptive_h.enabled and gubser.freezeout.isolation == "live"
+    explicit = copy.deepcopy(cfg)
+    explicit["sph"] = {"adaptive_h": {"enabled": True}}
+    explicit["freezeout"]["isolation"] = "all"
+    default_run, explicit_run = run_config(cfg, tmp_path / "d.h5"), run_config(explicit, tmp_path / "e.h5")
+    same_bits(default_run, explicit_run)
+    fixed = run_config(fixed_h(cfg), tmp_path / "f.h5")
+    assert not np.array_equal(fixed.snapshots[-1][1]["energy_density"], default_run.snapshots[-1][1]["energy_density"])
 
 
 def test_isolation_is_validated() -> None:

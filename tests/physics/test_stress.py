@@ -189,11 +189,12 @@ def test_near_vacuum_blob_to_t15(run_hydro: Any) -> None:
 # ------------------------------------------------------------------------------ lumpy states
 
 def test_white_noise_ideal(tmp_path: Path, run_hydro: Any) -> None:
-    """(2+1)D Milne white noise, ideal, tau 1 -> 3 fm/c. Measured: 20 steps, energy 3.7e-3,
-    momentum 5.0e-4 (of E) -- the adaptive step (cfl 0.25) on the steepest gradients."""
+    """(2+1)D Milne white noise, ideal, tau 1 -> 3 fm/c, with the defaults of a state read from a
+    file (adaptive h). Measured: 35 steps, energy 2.30e-3, momentum 2.1e-4 (of E) -- the adaptive
+    step (cfl 0.25) on the steepest gradients; with a fixed h 20 steps, 3.7e-3, 5.0e-4."""
     run = run_hydro(grid_run(white_noise(tmp_path, 1, 4.0), 3.0), "noise")
     assert run.result.status == "ok" and run.result.particles == 441
-    assert run.energy_drift() == pytest.approx(3.67e-3, rel=0.2)
+    assert run.energy_drift() == pytest.approx(2.30e-3, rel=0.2)
     assert run.momentum_drift() < 1e-3
     assert run.conservation["entropy"][-1] == pytest.approx(run.conservation["entropy"][0], rel=1e-12)
 
@@ -262,9 +263,9 @@ def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
 def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (11^3 = 1331 particles, steps 0.4 fm and 0.2 in eta). Ideal to
     tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0): today the
-    adaptive step collapses after 1284 steps at tau = 1.00139 fm/c, set by the deformation limit
-    (1.5e9 1/fm at particle 838, e = 1e-8 of the peak: the noise's near-vacuum cells are crushed by
-    their neighbours). Before the deformation limit saw the acceleration the first step (dt_max =
+    adaptive step collapses after 827 steps at tau = 1.00108 fm/c (with a fixed h: 1284 steps, tau =
+    1.00139), set by the deformation limit (7e8 1/fm at particle 838, e = 1e-8 of the peak: the
+    noise's near-vacuum cells are crushed by their neighbours). Before the deformation limit saw the acceleration the first step (dt_max =
     0.1) ended in "non-positive entropy of particle 20 at tau = 1.1 fm/c after step 1". The default
     (bounded Navier-Stokes) start fails too (tests/physics/test_viscous_start.py); the milder noise of
     power 1 runs from either."""
@@ -275,7 +276,7 @@ def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     with pytest.raises(RunError) as err:
         run_config(grid_run(grid, 1.3, VISCOUS, dimension=3), tmp_path / "m3v.h5")
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00139 fm/c, set by the "
+        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00108 fm/c, set by the "
         r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\), sqrt\(f \|du/dtau\|/l\)\) "
         r"[0-9.e+-]+ 1/fm of particle 838\)",
         one_line(err.value),

@@ -86,18 +86,24 @@ def test_trento_lumpy_events_run_from_the_default_start(tmp_path: Path, run_hydr
 
 
 def test_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
-    """(2+1)D Milne white noise (e = 5 U GeV/fm^3, 441 particles), tau 1 -> 1.5 fm/c. Measured: 424
-    steps, energy 2.8e-5, momentum 6.5e-6, entropy +5.2 % (to tau = 3: 8790 steps, energy 1.9e-5,
-    entropy +15 %). Unbounded: "non-positive entropy of particle 61 at tau = 1.238 fm/c after step
-    138" (before the bound and the acceleration term: the step collapsed at tau = 1.15)."""
+    """(2+1)D Milne white noise (e = 5 U GeV/fm^3, 441 particles), tau 1 -> 1.5 fm/c, with the
+    defaults of a state read from a file (adaptive h). Measured: 453 steps, energy 3.7e-4, momentum
+    6.6e-6, entropy +5.2 % (to tau = 3: 32032 steps, energy 2.3e-3, entropy +15.7 %); with a fixed h
+    424 steps, energy 2.8e-5 (to tau = 3: 8790 steps, 1.9e-5, +15 %). Unbounded with a fixed h:
+    "non-positive entropy of particle 61 at tau = 1.238 fm/c after step 138" (before the bound and
+    the acceleration term: the step collapsed at tau = 1.15); with adaptive h the unbounded start
+    runs too."""
     noise = white_noise(tmp_path, 1, 1.0)
     run = run_hydro(grid_run(noise, 1.5, dict(V)), "noise")
     assert run.result.status == "ok"
-    assert run.energy_drift() < 1e-4 and run.momentum_drift() < 2e-5
+    assert run.energy_drift() < 5e-4 and run.momentum_drift() < 2e-5
     s = run.conservation["entropy"]
     assert s[-1] / s[0] - 1 == pytest.approx(0.052, abs=0.01)
+    fixed = run_hydro(grid_run(noise, 1.5, dict(V), sph={"adaptive_h": {"enabled": False}}), "noise_fixed")
+    assert fixed.energy_drift() < 5e-5
     with pytest.raises(RunError, match=r"non-positive entropy of particle 61 at tau = 1\.238\d* fm/c after step 138 "):
-        run_config(grid_run(noise, 1.5, {**V, "navier_stokes_bound": 0.0}), tmp_path / "unbounded.h5")
+        run_config(grid_run(noise, 1.5, {**V, "navier_stokes_bound": 0.0}, sph={"adaptive_h": {"enabled": False}}),
+                   tmp_path / "unbounded.h5")
 
 
 def test_milne_3d_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:

@@ -1002,3 +1002,27 @@ def test_viscous_resolved_yaml_round_trips(data: dict[str, Any]) -> None:
     assert back == cfg and back.resolved_yaml() == text
     # the 'off' strings survive a YAML 1.1 reader
     assert yaml.safe_load(config_from_dict(gubser()).resolved_yaml())["hydro"]["shear"]["model"] == "off"
+
+
+def test_adaptive_h_and_isolation_auto(tmp_path: Path) -> None:
+    """sph.adaptive_h.enabled auto: on for Milne states read from files (heavy-ion events), off
+    for the built-in states and for Cartesian ones; freezeout.isolation auto follows it (all with
+    adaptive h, live with a fixed h); explicit values win."""
+    import numpy as np
+
+    axis = np.linspace(-1.0, 1.0, 5)
+    np.savez(tmp_path / "g.npz", energy_density=np.ones((5, 5)), x=axis, y=axis)
+    grid = {"type": "file", "path": str(tmp_path / "g.npz"), "tau0": 1.0}
+    milne = config_from_dict({"initial_conditions": grid})
+    assert (milne.adaptive_h, milne.isolation) == (True, "all")
+    cartesian = config_from_dict({"coordinates": "cartesian", "initial_conditions": grid})
+    assert (cartesian.adaptive_h, cartesian.isolation) == (False, "live")
+    gubser = config_from_dict({"initial_conditions": {"type": "gubser"}})
+    assert (gubser.sph.adaptive_h.enabled, gubser.adaptive_h, gubser.isolation) == ("auto", False, "live")
+    off = config_from_dict({"initial_conditions": grid, "sph": {"adaptive_h": {"enabled": False}}})
+    assert (off.adaptive_h, off.isolation) == (False, "live")
+    mixed = config_from_dict({"initial_conditions": {"type": "gubser"}, "sph": {"adaptive_h": {"enabled": True}},
+                              "freezeout": {"isolation": "live"}})
+    assert (mixed.adaptive_h, mixed.isolation) == (True, "live")
+    with pytest.raises(ConfigError, match="sph.adaptive_h.enabled"):
+        config_from_dict({"initial_conditions": grid, "sph": {"adaptive_h": {"enabled": "sometimes"}}})
