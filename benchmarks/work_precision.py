@@ -14,6 +14,11 @@ Run by hand:  .venv/bin/python benchmarks/work_precision.py [--viscous] [--quick
 (--gradients: viscous, rk2, adaptive step, spacing 0.05 / 0.035 / 0.025 fm, h = 2 and 3 x spacing,
 with the plain SPH gradient and with sph.gradient_correction + gradient_deconvolution; writes
 benchmarks/results/work_precision_viscous_gradients.json and prints a table.)
+              .venv/bin/python benchmarks/work_precision.py --peers
+(--peers: viscous Gubser with the default options (rk2, adaptive step, h = 2 x spacing) and with
+h = 3 x spacing, spacing 0.1 -> 0.025 fm, the errors of T, u^x and pi^xx on y = 0, |x| <= 3 fm (the
+peers' metric) against CPU seconds, with the grid codes' and CCAKE's points of PEERS; writes
+benchmarks/results/work_precision_peers.json and .png and prints the convergence orders.)
 """
 
 from __future__ import annotations
@@ -74,8 +79,16 @@ def _run(job: dict) -> dict:
     def l2(a: np.ndarray, b: np.ndarray) -> float:
         return float(np.sqrt(np.sum((a - b) ** 2) / np.sum(b**2)))
 
+    extra = {}
+    if viscous and job.get("peer_metric"):
+        # the peers' metric: the line y = 0, |x| <= 3 fm
+        line = (np.abs(y) < 1e-9) & (np.abs(x) <= 3.0)
+        ref = milne_fields(Solution(eta_over_s=0.2, C=5.0), 2.0, x[line], y[line])
+        extra = {"error_T_line": l2(snap["temperature"][line], ref["temperature"]),
+                 "error_ux_line": l2(snap["u"][line, 0], ref["ux"]),
+                 "error_pixx_line": l2(snap["shear_stress"][line, 4], ref["pi_xx"])}
     return {
-        **job, "particles": result.particles, "steps": result.steps, "wall_seconds": result.wall_seconds,
+        **job, **extra, "particles": result.particles, "steps": result.steps, "wall_seconds": result.wall_seconds,
         "cpu_seconds": cpu, "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "error_T": l2(snap["temperature"][sel], T_ref),
         "error_pixx": l2(snap["shear_stress"][sel, 4], pi_ref) if pi_ref is not None else None,
@@ -100,6 +113,75 @@ def gradient_sweep(threads: int) -> None:
     (out / "work_precision_viscous_gradients.json").write_text(json.dumps(rows, indent=2))
 
 
+#: Other codes on the same test (viscous Gubser, eta/s = 0.2, Israel-Stewart, y = 0, |x| <= 3 fm,
+#: relative L2 at tau = 2 fm/c, one thread, CPU seconds on an AMD EPYC with AVX-512, +-30 %),
+#: measured for this project with MUSIC (Kurganov-Tadmor), vHLLE and CCAKE:
+#: (code, dx or spacing [fm], CPU s, T, u^x, pi^xx).
+PEERS = (
+    ("MUSIC", 0.1, 19.0, 2.7e-3, 8.9e-3, 1.3e-1),
+    ("MUSIC", 0.05, 165.0, 1.2e-3, 3.6e-3, 2.7e-2),
+    ("MUSIC", 0.025, 1237.0, 5.1e-4, 1.5e-3, 1.4e-2),
+    ("vHLLE", 0.05, 267.0, 1.4e-3, 6.4e-3, 1.5e-1),
+    ("vHLLE", 0.025, 2079.0, 7.6e-4, 2.7e-3, 1.0e-1),
+    ("CCAKE, h 0.2", 0.1, 251.0, 4.5e-3, 8.0e-3, 7.5e-2),
+    ("CCAKE, h 0.1", 0.05, 965.0, 2.9e-3, 2.9e-3, 3.6e-2),
+)
+
+
+def peer_sweep(threads: int) -> None:
+    """The defaults (h = 2 x spacing) and h = 3 x spacing against PEERS, errors on the peers' line."""
+    spacings = (0.1, 0.07, 0.05, 0.035, 0.025)
+    jobs = [dict(spacing=s, ratio=r, integrator="rk2", dt=None, viscous=True, threads=threads, peer_metric=True)
+            for r in (2.0, 3.0) for s in spacings]
+    ctx = mp.get_context("spawn")
+    rows = []
+    print("| h / spacing | spacing (fm) | particles | steps | CPU s | T | u^x | pi^xx |")
+    print("|---|---|---|---|---|---|---|---|")
+    for job in jobs:
+        with ctx.Pool(1) as pool:
+            row = pool.apply(_run, (job,))
+        rows.append(row)
+        print(f"| {row['ratio']:.0f} | {row['spacing']} | {row['particles']} | {row['steps']} | {row['cpu_seconds']:.1f} | "
+              f"{row['error_T_line']:.2e} | {row['error_ux_line']:.2e} | {row['error_pixx_line']:.2e} |", flush=True)
+    keys = (("error_T_line", "T"), ("error_ux_line", "u^x"), ("error_pixx_line", "pi^xx"))
+    orders = {}
+    for ratio in (2.0, 3.0):
+        grp = [r for r in rows if r["ratio"] == ratio]
+        for key, name in keys:
+            # order between the two finest spacings and over the whole sweep
+            a, b = grp[-2], grp[-1]
+            finest = float(np.log(a[key] / b[key]) / np.log(a["spacing"] / b["spacing"]))
+            fit = float(np.polyfit(np.log([g["spacing"] for g in grp]), np.log([g[key] for g in grp]), 1)[0])
+            orders[f"h={ratio:.0f}dx {name}"] = {"finest_pair": finest, "fit": fit}
+            print(f"order h={ratio:.0f}dx {name}: {fit:.2f} (fit), {finest:.2f} (0.035 -> 0.025)")
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "work_precision_peers.json").write_text(json.dumps({"runs": rows, "orders": orders, "peers": PEERS}, indent=2))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.4))
+    markers = {"MUSIC": "s", "vHLLE": "^", "CCAKE, h 0.2": "D", "CCAKE, h 0.1": "D"}
+    for ax, (key, name), column in zip(axes, keys, (3, 4, 5)):
+        for ratio, label in ((2.0, "relsph defaults (h = 2 x spacing)"), (3.0, "relsph, h = 3 x spacing")):
+            grp = [r for r in rows if r["ratio"] == ratio]
+            ax.loglog([g["cpu_seconds"] for g in grp], [g[key] for g in grp], "o-", label=label)
+        for code in ("MUSIC", "vHLLE", "CCAKE"):
+            pts = [p for p in PEERS if p[0].startswith(code)]
+            ax.loglog([p[2] for p in pts], [p[column] for p in pts], markers[pts[0][0]] + "--", label=code)
+        ax.set_xlabel("CPU seconds (one thread)")
+        ax.set_ylabel(f"relative L2 error of {name}, tau = 2 fm/c")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("viscous Gubser flow (eta/s = 0.2), y = 0, |x| <= 3 fm: relsph against grid codes and CCAKE")
+    fig.tight_layout()
+    fig.savefig(out / "work_precision_peers.png", dpi=90)
+    print(f"wrote {out / 'work_precision_peers.json'} and .png")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--viscous", action="store_true")
@@ -107,7 +189,12 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--gradients", action="store_true",
                         help="viscous: plain against corrected + deconvolved gradients at fine spacings")
+    parser.add_argument("--peers", action="store_true",
+                        help="viscous, the defaults and h = 3 x spacing against MUSIC, vHLLE and CCAKE")
     args = parser.parse_args()
+    if args.peers:
+        peer_sweep(args.threads)
+        return
     if args.gradients:
         gradient_sweep(args.threads)
         return
