@@ -95,19 +95,26 @@ def _run(job: dict) -> dict:
     }
 
 
-def gradient_sweep(threads: int) -> None:
-    jobs = [dict(spacing=s, ratio=r, integrator="rk2", dt=None, viscous=True, threads=threads, gradients=g)
-            for g in ("plain", "deconvolved") for r in (2.0, 3.0) for s in (0.05, 0.035, 0.025)]
+def run_table(jobs: list[dict], header: tuple[str, ...], row_line) -> list[dict]:
+    """Each job in a fresh process (its peak memory is the run's), printed as a Markdown row."""
     ctx = mp.get_context("spawn")
     rows = []
-    print("| gradients | h / spacing | spacing (fm) | particles | CPU s | T error | pi^xx error |")
-    print("|---|---|---|---|---|---|---|")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
     for job in jobs:
         with ctx.Pool(1) as pool:
             row = pool.apply(_run, (job,))
         rows.append(row)
-        print(f"| {row['gradients']} | {row['ratio']:.0f} | {row['spacing']} | {row['particles']} | "
-              f"{row['cpu_seconds']:.1f} | {row['error_T']:.2e} | {row['error_pixx']:.2e} |", flush=True)
+        print("| " + " | ".join(row_line(row)) + " |", flush=True)
+    return rows
+
+
+def gradient_sweep(threads: int) -> None:
+    jobs = [dict(spacing=s, ratio=r, integrator="rk2", dt=None, viscous=True, threads=threads, gradients=g)
+            for g in ("plain", "deconvolved") for r in (2.0, 3.0) for s in (0.05, 0.035, 0.025)]
+    rows = run_table(jobs, ("gradients", "h / spacing", "spacing (fm)", "particles", "CPU s", "T error", "pi^xx error"),
+                     lambda r: (r["gradients"], f"{r['ratio']:.0f}", f"{r['spacing']}", f"{r['particles']}",
+                                f"{r['cpu_seconds']:.1f}", f"{r['error_T']:.2e}", f"{r['error_pixx']:.2e}"))
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "work_precision_viscous_gradients.json").write_text(json.dumps(rows, indent=2))
@@ -133,16 +140,10 @@ def peer_sweep(threads: int) -> None:
     spacings = (0.1, 0.07, 0.05, 0.035, 0.025)
     jobs = [dict(spacing=s, ratio=r, integrator="rk2", dt=None, viscous=True, threads=threads, peer_metric=True)
             for r in (2.0, 3.0) for s in spacings]
-    ctx = mp.get_context("spawn")
-    rows = []
-    print("| h / spacing | spacing (fm) | particles | steps | CPU s | T | u^x | pi^xx |")
-    print("|---|---|---|---|---|---|---|---|")
-    for job in jobs:
-        with ctx.Pool(1) as pool:
-            row = pool.apply(_run, (job,))
-        rows.append(row)
-        print(f"| {row['ratio']:.0f} | {row['spacing']} | {row['particles']} | {row['steps']} | {row['cpu_seconds']:.1f} | "
-              f"{row['error_T_line']:.2e} | {row['error_ux_line']:.2e} | {row['error_pixx_line']:.2e} |", flush=True)
+    rows = run_table(jobs, ("h / spacing", "spacing (fm)", "particles", "steps", "CPU s", "T", "u^x", "pi^xx"),
+                     lambda r: (f"{r['ratio']:.0f}", f"{r['spacing']}", f"{r['particles']}", f"{r['steps']}",
+                                f"{r['cpu_seconds']:.1f}", f"{r['error_T_line']:.2e}", f"{r['error_ux_line']:.2e}",
+                                f"{r['error_pixx_line']:.2e}"))
     keys = (("error_T_line", "T"), ("error_ux_line", "u^x"), ("error_pixx_line", "pi^xx"))
     orders = {}
     for ratio in (2.0, 3.0):

@@ -1026,6 +1026,45 @@ class Simulation final : public SimulationBase {
     }
   }
 
+  /// sph.adaptive_h: out_a = sum_b nu_b f_ab dW_ab/ds_ab over the half list (b receives
+  /// nu_a f_ab dW_ab/ds_ab), with dW/ds = -(D W + dx . grad_a W)/s at the pair's s_ab = (s_a + s_b)/2
+  /// (W(dx; s) = W(dx/s; 1)/s^D) and f_ab = pair_factor(a, b) symmetric: the change of the kernel
+  /// sums with the smoothing factors (smoothing_change, grad_h_pass).
+  template <class PairFactor>
+  void scale_derivative_pass(const double* const* pos, const std::uint8_t* skip, double* out_sum, PairFactor pair_factor) {
+    const auto& off = neighbours_.offsets();
+    const auto& idx = neighbours_.indices();
+    const double* nu = particles_.weight.data();
+    double* out[1] = {out_sum};
+    symmetric_pass(1, out, [&](Index lo, Index hi, const PairSums* acc) {
+      for (Index a = lo; a < hi; ++a) {
+        if (skip && skip[a]) continue;
+        double xa[D];
+        for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
+        const double sa = smoothing_[a], nua = nu[a];
+        double sum = 0.0;
+        PairBlock block;
+        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
+          const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
+          kernel_block(pos, xa, idx.data() + p0, m, block, sa);
+          for (int t = 0; t < m; ++t) {
+            const double W = block.W[t];
+            if (W == 0.0) continue;
+            const Index b = idx[p0 + t];
+            double dx[D], grad[D];
+            block.gradient(t, dx, grad);
+            double r_grad = 0.0;
+            for (int k = 0; k < D; ++k) r_grad += dx[k] * grad[k];
+            const double dW = -(D * W + r_grad) / (0.5 * (sa + smoothing_[b])) * pair_factor(a, b);
+            sum += nu[b] * dW;
+            acc[0][b] += nua * dW;
+          }
+        }
+        acc[0][a] += sum;
+      }
+    });
+  }
+
   /// sph.adaptive_h, after the density pass's sums: the rates of the smoothing factors,
   /// d s_a/dtau = -(s_a/D) (d sigma*_a/dtau)|_h / sigma*_a from the pair sum at fixed h (the flow's
   /// volume change), and the change of h added to d sigma*/dtau, which then is the total
@@ -1046,39 +1085,10 @@ class Simulation final : public SimulationBase {
       if ((sy[a] >= s_hi_ * s_start_ && r > 0.0) || (sy[a] <= s_lo_ && r < 0.0)) r = 0.0;
       rate[a] = dead_particles_.is_dead(a) ? 0.0 : r;
     }
-    const auto& off = neighbours_.offsets();
-    const auto& idx = neighbours_.indices();
     smoothing_sum_.resize(n);
-    double* out[1] = {smoothing_sum_.data()};
-    symmetric_pass(1, out, [&](Index lo, Index hi, const PairSums* acc) {
-      for (Index a = lo; a < hi; ++a) {
-        if (skip && skip[a]) continue;
-        double xa[D];
-        for (int k = 0; k < D; ++k) xa[k] = pos[k][a];
-        const double sa = smoothing_[a], ra = rate[a], nua = nu[a];
-        double sum = 0.0;
-        PairBlock block;
-        for (Index p0 = off[a]; p0 < off[a + 1]; p0 += kPairBlock) {
-          const int m = static_cast<int>(std::min<Index>(kPairBlock, off[a + 1] - p0));
-          kernel_block(pos, xa, idx.data() + p0, m, block, sa);
-          for (int t = 0; t < m; ++t) {
-            const double W = block.W[t];
-            if (W == 0.0) continue;
-            const Index b = idx[p0 + t];
-            double dx[D], grad[D];
-            block.gradient(t, dx, grad);
-            double r_grad = 0.0;
-            for (int k = 0; k < D; ++k) r_grad += dx[k] * grad[k];
-            const double sab = 0.5 * (sa + smoothing_[b]);
-            // unclamped factors move the kernel only inside the bounds
-            const double rab = 0.5 * (smoothing_slope(sy[a]) * ra + smoothing_slope(sy[b]) * rate[b]);
-            const double dW = -(D * W + r_grad) / sab * rab;
-            sum += nu[b] * dW;
-            acc[0][b] += nua * dW;
-          }
-        }
-        acc[0][a] += sum;
-      }
+    // unclamped factors move the kernel only inside the bounds
+    scale_derivative_pass(pos, skip, smoothing_sum_.data(), [&](Index a, Index b) {
+      return 0.5 * (smoothing_slope(sy[a]) * rate[a] + smoothing_slope(sy[b]) * rate[b]);
     });
     // the self term W(0; s_a h) changes too: d/ds [s^-D W(0)] = -D W(0; s)/s
     for (Index a = 0; a < n; ++a) {
@@ -1361,6 +1371,8 @@ class Simulation final : public SimulationBase {
     const double t2 = omp_get_wtime();
     thermo_pass(y, tau);
     if (shock_on_) shock_switch_pass(tau);
+    if constexpr (!Viscous)  // viscous runs: not yet (docs/physics.md §5.1)
+      if (adaptive_) grad_h_pass(y);
     const double t3 = omp_get_wtime();
     // The force pass writes (div of the momentum flux)/sigma* into the velocity rates of dydt,
     // which the update pass then reads and overwrites particle by particle (no extra array).
@@ -1838,6 +1850,42 @@ class Simulation final : public SimulationBase {
     return Pi;
   }
 
+  /// sph.adaptive_h, ideal runs: the grad-h term of the pressure force (docs/physics.md §5.1). The
+  /// energy of a particle depends on sigma*_a at fixed S and momentum as nu_a J q_a (q = P/sigma*^2),
+  /// and h_a changes sigma*_a by (dsigma*_a/dtau)_h = sum_c nu_c W'_ac (s'_a + s'_c)/2 + W0'_a s'_a
+  /// (W' = dW/ds at the pair's s_ac, W0'_a = -D nu_a W(0; s_a)/s_a: smoothing_change), with
+  /// s'_a = kappa_a (dsigma*_a/dtau)|_h linear in the velocities, kappa_a = -(ds/dr)_a r_a/(D sigma*_a).
+  /// That energy change, sum_a X_a s'_a with X_a = nu_a J [q_a W0'_a + (1/2) sum_c nu_c (q_a + q_c)
+  /// W'_ac], is a pair sum of (v_a - v_b).grad_a W_ab like the pressure work, so adding
+  /// dq_a = X_a kappa_a/(nu_a J) to q_a in the pressure force cancels it pair by pair: energy is then
+  /// conserved by the semi-discrete equations as with a fixed h, and momentum still (the pair
+  /// force stays antisymmetric); in the spirit of the grad-h terms of Springel & Hernquist (2002),
+  /// eqs. 7-8, for an h evolved with the flow. dq = 0 wherever s does not change (bounds, threshold).
+  /// Viscous runs do not take it yet: the same isotropic term with q = (P + Pi)/sigma*^2 in the
+  /// stress divergence conserves their energy semi-discretely too (an expanding viscous blob:
+  /// 1.3e-4 -> 1e-9), but at the dilute edge of input/trento_event.yaml, where kappa ~ 1/sigma* is
+  /// large, it drives sqrt(pi:pi)/P to 80 and the run fails at tau = 6.7 fm/c.
+  void grad_h_pass(const double* y) {
+    const Index n = particles_.size();
+    const StateLayout& L = particles_.layout;
+    const double* sy = L.smoothing(y);
+    const double* pos[3];
+    positions_of(y, pos);
+    const double* nu = particles_.weight.data();
+    const double* q = particles_.pressure_over_sigma_star2.data();
+    const double* rate = smoothing_rate_.data();
+    const std::uint8_t* skip = dead_particles_.rows_to_skip(*this);
+    grad_h_q_.resize(n);
+    // the pair part of X_a / (nu_a J): (1/2) sum_c nu_c (q_a + q_c) W'_ac
+    scale_derivative_pass(pos, skip, grad_h_q_.data(), [&](Index a, Index b) { return 0.5 * (q[a] + q[b]); });
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (Index a = 0; a < n; ++a) {
+      const double self = -D * nu[a] * kernel_.self_value_scaled(smoothing_[a]) / smoothing_[a];
+      const double kappa = rate[a] == 0.0 ? 0.0 : -smoothing_slope(sy[a]) * sy[a] / (D * particles_.sigma_star[a]);
+      grad_h_q_[a] = (skip && skip[a]) ? 0.0 : kappa * (q[a] * self + grad_h_q_[a]);
+    }
+  }
+
   /// (grad P)_a / sigma*_a = sum_b nu_b (P_a/sigma*_a^2 + P_b/sigma*_b^2) grad_a W_ab (pair pass 2,
   /// with the kernel gradients stored by the density pass of the same state); with shock capturing
   /// the pair viscosity Pi_ab joins the pair's pressure term and its heating sum is accumulated.
@@ -1850,6 +1898,7 @@ class Simulation final : public SimulationBase {
     const auto& idx = neighbours_.indices();
     const double* nu = particles_.weight.data();
     const double* q = particles_.pressure_over_sigma_star2.data();
+    const double* dq = adaptive_ ? grad_h_q_.data() : nullptr;  // grad_h_pass
     const double* factors = pair_factors_.data();
     double* G = L.u(dydt, 0);
     double* out[kMaxPairFields];
@@ -1867,13 +1916,13 @@ class Simulation final : public SimulationBase {
           xa[k] = pos[k][a];
           sum[k] = 0.0;
         }
-        const double qa = q[a], nua = nu[a];
+        const double qa = dq ? q[a] + dq[a] : q[a], nua = nu[a];
         for (Index p = off[a]; p < off[a + 1]; ++p) {
           const Index b = idx[p];
           double dx[D], grad[D];
           for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
           Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);  // stored by the density pass
-          double qq = qa + q[b];
+          double qq = qa + (dq ? q[b] + dq[b] : q[b]);
           if (shock && sp.alpha[a] + sp.alpha[b] > 0.0) {
             double gt[D];
             for (int k = 0; k < D; ++k) gt[k] = k == kEta ? grad[k] * inv_tau : grad[k];
@@ -2595,6 +2644,7 @@ class Simulation final : public SimulationBase {
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change
+  std::vector<double> grad_h_q_;        ///< sph.adaptive_h, ideal: the grad-h term dq_a of the pressure force (grad_h_pass)
   int axes_[D];
   double timings_[5] = {0, 0, 0, 0, 0};  ///< wall seconds: neighbours, density, EoS, gradients, update
   double tau_;

@@ -178,15 +178,34 @@ def test_gubser_errors_with_adaptive_h(tmp_path: Path, viscous: bool) -> None:
 def test_growth_start_keeps_the_smooth_flow_errors(tmp_path: Path) -> None:
     """sph.adaptive_h.growth_start 2: h grows only once a particle's volume has doubled, so the
     Gubser flow to tau = 2 (coarse: spacing 0.1, h 0.2) keeps its fixed-h accuracy. Measured,
-    fixed -> growth_start 2 (-> growth_start 1): ideal T 0.469 % -> 0.494 % (0.935 %); viscous
-    T 0.494 % -> 0.520 % (0.934 %), u^x 0.698 % -> 0.700 % (0.974 %), pi^xx 6.59 % -> 6.74 %
-    (8.86 %), pi^etaeta 2.55 % -> 2.03 % (3.67 %)."""
+    fixed -> growth_start 2 (-> growth_start 1): ideal, with the grad-h term of the pressure force
+    (grad_h_pass), T 0.469 % -> 0.513 % (0.494 % without the term; growth_start 1 without it
+    0.935 %); viscous T 0.494 % -> 0.520 % (0.934 %), u^x 0.698 % -> 0.700 % (0.974 %), pi^xx
+    6.59 % -> 6.74 % (8.86 %), pi^etaeta 2.55 % -> 2.03 % (3.67 %)."""
     for viscous in (False, True):
         fixed = gubser_errors(tmp_path, viscous, False)
         late = gubser_errors(tmp_path, viscous, True, growth_start=2.0)
         for key in fixed:
             assert late[key] < 1.1 * fixed[key], (key, fixed, late)
-        assert late["T"] == pytest.approx(1.053 * fixed["T"], rel=0.02)
+        assert late["T"] == pytest.approx((1.053 if viscous else 1.092) * fixed["T"], rel=0.02)
+
+
+def test_ideal_adaptive_h_conserves_energy_semi_discretely(tmp_path: Path) -> None:
+    """The grad-h term of the ideal pressure force (grad_h_pass, docs/physics.md §5.1) makes the
+    semi-discrete equations conserve energy with adaptive h: at a fixed rk4 step the drift is the
+    time integration's alone, falling with dt. The expanding 2D blob (growth_start 1: h follows
+    from the start) to tau = 2: measured 5.98e-9 at dt 0.01, 1.49e-9 at 0.005 (without the term
+    6.12e-4 at both: the work of the changing kernel); momentum 1e-16. Viscous runs keep
+    1.3e-4 (docs/physics.md §5.1)."""
+    drifts = []
+    for dt in (0.01, 0.005):
+        cfg = blob(True)
+        cfg["time"].update(dt=dt, integrator="rk4", tau_end=2.0)
+        cfg["output"]["times"] = [2.0]
+        run = run_config(cfg, tmp_path / f"blob_{dt}.h5")
+        assert run.momentum_drift() < 1e-14
+        drifts.append(abs(run.energy_drift()))
+    assert drifts[0] < 2e-8 and drifts[1] < 0.5 * drifts[0], drifts
 
 
 def test_growth_start_holds_h_until_the_volume_has_grown() -> None:

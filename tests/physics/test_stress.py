@@ -190,11 +190,12 @@ def test_near_vacuum_blob_to_t15(run_hydro: Any) -> None:
 
 def test_white_noise_ideal(tmp_path: Path, run_hydro: Any) -> None:
     """(2+1)D Milne white noise, ideal, tau 1 -> 3 fm/c, with the defaults of a state read from a
-    file (adaptive h). Measured: 35 steps, energy 2.30e-3, momentum 2.1e-4 (of E) -- the adaptive
-    step (cfl 0.25) on the steepest gradients; with a fixed h 20 steps, 3.7e-3, 5.0e-4."""
+    file (adaptive h, with the grad-h term of the pressure force). Measured: 36 steps, energy
+    5.6e-4, momentum 1.4e-4 (of E) -- the adaptive step (cfl 0.25) on the steepest gradients;
+    without the grad-h term 35 steps, 2.30e-3; with a fixed h 20 steps, 3.7e-3, 5.0e-4."""
     run = run_hydro(grid_run(white_noise(tmp_path, 1, 4.0), 3.0), "noise")
     assert run.result.status == "ok" and run.result.particles == 441
-    assert run.energy_drift() == pytest.approx(2.30e-3, rel=0.2)
+    assert run.energy_drift() == pytest.approx(5.58e-4, rel=0.2)
     assert run.momentum_drift() < 1e-3
     assert run.conservation["entropy"][-1] == pytest.approx(run.conservation["entropy"][0], rel=1e-12)
 
