@@ -251,9 +251,10 @@ def central_event(tmp_path: Path) -> tuple[Path, float, float]:
 @pytest.mark.slow
 def test_lumpy_event_freezes_out_resolved(tmp_path: Path) -> None:
     """A lumpy TRENTo-format (2+1)D Milne event (central_event), ideal, run to full freeze-out at
-    T = 0.15 GeV with fixed and adaptive h (freezeout.isolation live in both). Measured: fixed 519 elements, 5.0 % isolated, hottest
-    0.1695 GeV, energy + work +1.3e-3, 59 steps; adaptive 3.5 % isolated, hottest 0.1684 GeV,
-    +2.0e-3, 58 steps; momentum 1.3e-5 of E in both."""
+    T = 0.15 GeV with fixed and adaptive h (freezeout.isolation live in both). Measured: fixed 519
+    elements, 5.0 % isolated, hottest 0.1695 GeV, energy + work +1.3e-3, 59 steps; adaptive (with the
+    grad-h term) 3.5 % isolated, hottest 0.1583 GeV, +1.4e-3, 57 steps (before the term 0.1684 GeV,
+    +2.0e-3); momentum 1.3e-5 and 1.5e-5 of E."""
     event, step, extent = central_event(tmp_path)
     numbers = {}
     for adapt in (False, True):
