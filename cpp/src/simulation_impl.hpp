@@ -1882,7 +1882,8 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a) {
       const double self = -D * nu[a] * kernel_.self_value_scaled(smoothing_[a]) / smoothing_[a];
       const double kappa = rate[a] == 0.0 ? 0.0 : -smoothing_slope(sy[a]) * sy[a] / (D * particles_.sigma_star[a]);
-      grad_h_q_[a] = (skip && skip[a]) ? 0.0 : kappa * (q[a] * self + grad_h_q_[a]);
+      const double dq = (skip && skip[a]) ? 0.0 : kappa * (q[a] * self + grad_h_q_[a]);
+      grad_h_q_[a] = q[a] + dq;  // what the pressure force reads
     }
   }
 
@@ -1897,8 +1898,8 @@ class Simulation final : public SimulationBase {
     const auto& off = neighbours_.offsets();
     const auto& idx = neighbours_.indices();
     const double* nu = particles_.weight.data();
-    const double* q = particles_.pressure_over_sigma_star2.data();
-    const double* dq = adaptive_ ? grad_h_q_.data() : nullptr;  // grad_h_pass
+    // with adaptive h: P/sigma*^2 plus its grad-h term (grad_h_pass)
+    const double* q = adaptive_ ? grad_h_q_.data() : particles_.pressure_over_sigma_star2.data();
     const double* factors = pair_factors_.data();
     double* G = L.u(dydt, 0);
     double* out[kMaxPairFields];
@@ -1916,13 +1917,13 @@ class Simulation final : public SimulationBase {
           xa[k] = pos[k][a];
           sum[k] = 0.0;
         }
-        const double qa = dq ? q[a] + dq[a] : q[a], nua = nu[a];
+        const double qa = q[a], nua = nu[a];
         for (Index p = off[a]; p < off[a + 1]; ++p) {
           const Index b = idx[p];
           double dx[D], grad[D];
           for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
           Kernel::gradient(dx, factors + p * Kernel::gradient_factors, grad);  // stored by the density pass
-          double qq = qa + (dq ? q[b] + dq[b] : q[b]);
+          double qq = qa + q[b];
           if (shock && sp.alpha[a] + sp.alpha[b] > 0.0) {
             double gt[D];
             for (int k = 0; k < D; ++k) gt[k] = k == kEta ? grad[k] * inv_tau : grad[k];
@@ -2644,7 +2645,7 @@ class Simulation final : public SimulationBase {
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change
-  std::vector<double> grad_h_q_;        ///< sph.adaptive_h, ideal: the grad-h term dq_a of the pressure force (grad_h_pass)
+  std::vector<double> grad_h_q_;        ///< sph.adaptive_h, ideal: P/sigma*^2 + its grad-h term dq_a, the pressure force's q (grad_h_pass)
   int axes_[D];
   double timings_[5] = {0, 0, 0, 0, 0};  ///< wall seconds: neighbours, density, EoS, gradients, update
   double tau_;

@@ -18,7 +18,6 @@ class DeadParticles {
   using Sim = Simulation<D, Coords, Viscous, Charged>;
   using Geo = Geometry<D, Coords>;
   static constexpr int kEta = Geo::eta_axis;
-  static constexpr int kShear = StateLayout::kShearComponents;
 
  public:
   void configure(bool skip_dead) { skip_dead_ = skip_dead; }

@@ -19,7 +19,6 @@ template <int D, class Coords, bool Viscous, bool Charged>
 class Regulator {
   using Sim = Simulation<D, Coords, Viscous, Charged>;
   using Geo = Geometry<D, Coords>;
-  static constexpr int kEta = Geo::eta_axis;
   static constexpr int kShear = StateLayout::kShearComponents;
 
  public:

@@ -18,9 +18,6 @@ namespace detail {
 template <int D, class Coords, bool Viscous, bool Charged>
 class SourceCoupling {
   using Sim = Simulation<D, Coords, Viscous, Charged>;
-  using Geo = Geometry<D, Coords>;
-  static constexpr int kEta = Geo::eta_axis;
-  static constexpr int kShear = StateLayout::kShearComponents;
 
  public:
   /// A run with sources (set_sources gave jets or deposits).
