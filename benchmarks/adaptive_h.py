@@ -72,7 +72,7 @@ def realistic_config(folder: Path) -> dict:
     subprocess.run([sys.executable, "-m", "relsph", "generate", "--events", "1", "--seed", "7", "--centrality", "0-5",
                     "--calibration", "60", "--generator", "grid_step=0.3", "--out", str(event)],
                    check=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
-    cfg = yaml.safe_load((ROOT / "input" / "trento_event.yaml").read_text())
+    cfg = yaml.safe_load((ROOT / "input" / "trento_event.yaml").read_text(encoding="utf-8"))
     cfg["initial_conditions"]["path"] = str(event)
     cfg["output"] = {"times": [2.0], "progress": "off"}
     cfg["threads"] = 1
@@ -100,7 +100,7 @@ def run(cfg: dict, variant: str, out: Path) -> dict:
     if regulator is not None:
         cfg.setdefault("hydro", {}).setdefault("regulator", {})["max_inverse_reynolds"] = regulator
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    p = subprocess.run([sys.executable, "-c", RUN, json.dumps(cfg), str(out)], capture_output=True, text=True, env=env)
+    p = subprocess.run([sys.executable, "-c", RUN, json.dumps(cfg), str(out)], capture_output=True, text=True, env=env, encoding="utf-8")
     if p.returncode != 0:
         return {"status": "failed", "error": (p.stderr.strip().splitlines() or [""])[-1]}
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -132,7 +132,7 @@ def main() -> None:
                                  "cpu_s": statistics.median(r["cpu_s"] for r in ok) if ok else None,
                                  "cpu_s_runs": [r.get("cpu_s") for r in rs]}
             results["cases"][name] = summary
-    Path(args.out).write_text(json.dumps(results, indent=1) + "\n")
+    Path(args.out).write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
     print(json.dumps(results, indent=1))
 
 

@@ -41,7 +41,7 @@ T_CENTRE = 0.4  # GeV at r = 0, tau0
 
 def _cpu_model() -> str:
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
             if line.startswith("model name"):
                 return line.split(":", 1)[1].strip()
     except OSError:
@@ -204,7 +204,7 @@ def main(argv=None) -> int:
         "ratios": ratios,
     }
     args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(json.dumps(record, indent=2) + "\n")
+    args.output.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.output}")
     return 0
 

@@ -62,11 +62,11 @@ def main() -> None:
     shift = float(np.max(np.abs(best[True]["crossing"] - best[False]["crossing"])))
     for b in best.values():
         b.pop("crossing")
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), "?")
+    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo", encoding="utf-8") if line.startswith("model name")), "?")
     result = {"machine": {"cpu": cpu, "nproc": os.cpu_count()}, "threads": args.threads,
               "without": best[False], "with_skip_dead": best[True],
               "speedup": best[False]["cpu_seconds"] / best[True]["cpu_seconds"], "max_crossing_shift_fm": shift}
-    (ROOT / "benchmarks" / "results" / "dead_particles.json").write_text(json.dumps(result, indent=2) + "\n")
+    (ROOT / "benchmarks" / "results" / "dead_particles.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     print(f"without {best[False]['cpu_seconds']:.2f} s, with skip_dead {best[True]['cpu_seconds']:.2f} s CPU "
           f"(x{result['speedup']:.2f}); crossing times shift by at most {shift:.2e} fm/c")
 

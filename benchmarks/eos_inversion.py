@@ -38,7 +38,7 @@ from pathlib import Path
 
 def _cpu_model() -> str:
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
             if line.startswith("model name"):
                 return line.split(":", 1)[1].strip()
     except OSError:
@@ -51,7 +51,7 @@ def _write(args: argparse.Namespace, record: dict) -> int:
     record = {**record, "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
               "python": sys.version.split()[0], "date": time.strftime("%Y-%m-%d")}
     args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(json.dumps(record, indent=2) + "\n")
+    args.output.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.output}")
     return 0
 

@@ -98,7 +98,7 @@ def main() -> None:
     kind = "viscous" if args.viscous else "ideal"
     out = ROOT / "benchmarks" / "results" / f"gubser_{kind}.json"
     out.write_text(json.dumps({"machine": platform.platform(), "processor": platform.processor(),
-                               "date": time.strftime("%Y-%m-%d"), "rows": rows}, indent=2))
+                               "date": time.strftime("%Y-%m-%d"), "rows": rows}, indent=2), encoding="utf-8")
     print(f"\nwrote {out}\n")
     print("| spacing (fm) | h (fm) | threads | particles | steps | wall (s) | µs/particle-step | µs/particle-step/core | T error (τ = 2) |")
     print("|---|---|---|---|---|---|---|---|---|")

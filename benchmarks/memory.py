@@ -45,7 +45,7 @@ GROUPS = {
 
 
 def _rss_bytes() -> int:
-    with open("/proc/self/status") as f:
+    with open("/proc/self/status", encoding="utf-8") as f:
         for line in f:
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) * 1024
@@ -131,7 +131,7 @@ def main() -> None:
               f"  engine arrays {row['engine_bytes_per_particle']:7.1f} B/particle", flush=True)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({"machine": platform.platform(), "date": time.strftime("%Y-%m-%d"),
-                                       "threads": args.threads, "rows": rows}, indent=2) + "\n")
+                                       "threads": args.threads, "rows": rows}, indent=2) + "\n", encoding="utf-8")
     print(f"\nwrote {args.output}\n")
     names = [r["case"] for r in rows]
     print("| bytes per particle | " + " | ".join(names) + " |")

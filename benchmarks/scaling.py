@@ -27,7 +27,7 @@ from scenes import gubser_lattice  # noqa: E402
 
 
 def _rss_mb() -> float:
-    with open("/proc/self/status") as f:
+    with open("/proc/self/status", encoding="utf-8") as f:
         for line in f:
             if line.startswith("VmRSS:"):
                 return float(line.split()[1]) / 1024.0
@@ -104,7 +104,7 @@ def main() -> None:
     out = ROOT / "benchmarks" / "results" / "scaling.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"machine": platform.platform(), "date": time.strftime("%Y-%m-%d"), "rows": rows},
-                              indent=2))
+                              indent=2), encoding="utf-8")
     print(f"\nwrote {out}\n")
     print("| case | particles | threads | µs/particle-step | µs/particle-step/core | parallel efficiency | bytes/particle |")
     print("|---|---|---|---|---|---|---|")

@@ -99,7 +99,7 @@ def main() -> None:
                         print(json.dumps(row), flush=True)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({"machine": platform.platform(), "date": time.strftime("%Y-%m-%d"), "threads": 1,
-                                       "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows}, indent=2) + "\n")
+                                       "args": {k: str(v) for k, v in vars(args).items()}, "rows": rows}, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.output}")
 
 

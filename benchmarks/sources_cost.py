@@ -48,11 +48,11 @@ def main() -> None:
                 if name not in best or r["us_per_particle_step_core"] < best[name]["us_per_particle_step_core"]:
                     best[name] = r
     extra = best["on"]["us_per_particle_step_core"] / best["off"]["us_per_particle_step_core"] - 1
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), "?")
+    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo", encoding="utf-8") if line.startswith("model name")), "?")
     result = {"machine": {"cpu": cpu, "nproc": os.cpu_count(), "python": platform.python_version()},
               "threads": args.threads, "repeat": args.repeat, "off": best["off"], "on": best["on"], "extra_cost": extra}
     out = ROOT / "benchmarks" / "results" / "sources_cost.json"
-    out.write_text(json.dumps(result, indent=2) + "\n")
+    out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     print(f"off {best['off']['us_per_particle_step_core']:.3f} µs, on {best['on']['us_per_particle_step_core']:.3f} µs "
           f"per particle-step per core: {100 * extra:+.1f} % for the di-jet ({best['on']['steps']} steps)")
 

@@ -141,7 +141,7 @@ def main() -> None:
                 job = dict(case=case, particles=args.particles, steps=args.steps, core=core, sort=sort,
                            shuffle=args.shuffle, skin=skin, correction=correction, shock_on=name in shock_on)
                 out = subprocess.run([sys.executable, __file__, "--child", json.dumps(job)], env=env,
-                                     capture_output=True, text=True, check=True)
+                                     capture_output=True, text=True, check=True, encoding="utf-8")
                 row = json.loads(out.stdout.strip().splitlines()[-1])
                 runs.setdefault(case, {}).setdefault(name, []).append(row)
                 print(f"{case:8s} {name:8s} {row['us_per_particle_step']:.3f} us/particle-step"
@@ -173,7 +173,7 @@ def main() -> None:
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({"machine": platform.platform(), "date": time.strftime("%Y-%m-%d"),
                                        "threads": 1, "args": {k: v for k, v in vars(args).items() if k != "child"},
-                                       "summary": summary}, indent=2, default=str) + "\n")
+                                       "summary": summary}, indent=2, default=str) + "\n", encoding="utf-8")
     print(f"wrote {args.output}")
 
 

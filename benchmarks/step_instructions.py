@@ -35,8 +35,8 @@ def instructions(case: str, particles: int, steps: int, core: str | None) -> int
         out = Path(tmp) / "callgrind.out"
         subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable,
                         str(ROOT / "benchmarks" / "step_cost.py"), "--child", json.dumps(job)],
-                       check=True, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
-        match = re.search(r"^(?:summary|totals): (\d+)", out.read_text(), re.M)
+                       check=True, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"), encoding="utf-8")
+        match = re.search(r"^(?:summary|totals): (\d+)", out.read_text(encoding="utf-8"), re.M)
         assert match, "no instruction total in the callgrind output"
         return int(match.group(1))
 
@@ -63,7 +63,7 @@ def main() -> None:
         print(f"{case:8s} this/baseline {r['this/baseline']:.4f}")
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps({"machine": platform.processor() or platform.machine(), "args": {
-        k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}, "results": results}, indent=2) + "\n")
+        k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}, "results": results}, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.output}")
 
 

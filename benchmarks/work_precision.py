@@ -117,7 +117,7 @@ def gradient_sweep(threads: int) -> None:
                                 f"{r['cpu_seconds']:.1f}", f"{r['error_T']:.2e}", f"{r['error_pixx']:.2e}"))
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "work_precision_viscous_gradients.json").write_text(json.dumps(rows, indent=2))
+    (out / "work_precision_viscous_gradients.json").write_text(json.dumps(rows, indent=2), encoding="utf-8")
 
 
 #: Other codes on the same test (viscous Gubser, eta/s = 0.2, Israel-Stewart, y = 0, |x| <= 3 fm,
@@ -157,7 +157,7 @@ def peer_sweep(threads: int) -> None:
             print(f"order h={ratio:.0f}dx {name}: {fit:.2f} (fit), {finest:.2f} (0.035 -> 0.025)")
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "work_precision_peers.json").write_text(json.dumps({"runs": rows, "orders": orders, "peers": PEERS}, indent=2))
+    (out / "work_precision_peers.json").write_text(json.dumps({"runs": rows, "orders": orders, "peers": PEERS}, indent=2), encoding="utf-8")
 
     import matplotlib
 
@@ -217,7 +217,7 @@ def main() -> None:
     kind = "viscous" if args.viscous else "ideal"
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"work_precision_{kind}.json").write_text(json.dumps(rows, indent=2))
+    (out / f"work_precision_{kind}.json").write_text(json.dumps(rows, indent=2), encoding="utf-8")
 
     print("\nobserved order in spacing (error ~ spacing^p, fit over the sweep):")
     groups: dict[tuple, list[dict]] = {}

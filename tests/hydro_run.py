@@ -22,8 +22,9 @@ def cli_env(**extra: str) -> dict[str, str]:
     """The environment of a CLI subprocess, read when the subprocess starts, so that it carries the
     session's cache and temporary folders (conftest.py sets them after the test modules are
     imported: an environment copied at import would send the subprocess's files to the home
-    directory); one OpenMP thread; ``extra`` on top."""
-    return {**os.environ, "OMP_NUM_THREADS": "1", **extra}
+    directory); one OpenMP thread; UTF-8 streams whatever the locale (the tests read them as UTF-8);
+    ``extra`` on top."""
+    return {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONUTF8": "1", **extra}
 
 
 @dataclass

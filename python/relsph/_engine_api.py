@@ -79,7 +79,7 @@ def core_stub(work_dir: Path | None = None) -> str:
         with tempfile.TemporaryDirectory() as tmp:
             return core_stub(Path(tmp))
     cmd = [sys.executable, "-m", "pybind11_stubgen", "relsph._core", "--exit-code", "-o", str(work_dir)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, encoding="utf-8")
     if proc.returncode != 0:
         raise RuntimeError(f"relsph: pybind11-stubgen failed: {(proc.stderr or proc.stdout).strip()}")
     return _header() + postprocess_stub((work_dir / "relsph" / "_core.pyi").read_text(encoding="utf-8"))

@@ -401,7 +401,18 @@ def _fail(message: object, code: int) -> int:
     return code
 
 
+def _tolerant_streams() -> None:
+    """Print what the terminal's encoding cannot show as escapes (σ* -> \\u03c3*) instead of
+    failing: the summary, the warnings and the errors carry units and symbols in UTF-8, and a
+    terminal in a Latin-1, ASCII or C locale would otherwise end a finished run in a traceback."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="backslashreplace")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    _tolerant_streams()
     args = build_parser().parse_args(argv)
     if args.command == "plot":
         return _plot(args)

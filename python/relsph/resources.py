@@ -103,7 +103,7 @@ def available_memory() -> Optional[float]:
         except ValueError:
             pass
     try:
-        with open("/proc/meminfo") as fh:
+        with open("/proc/meminfo", encoding="utf-8") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
                     return float(line.split()[1]) * 1024.0

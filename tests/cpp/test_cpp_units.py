@@ -17,7 +17,7 @@ UNITS = ROOT / "cpp" / "tests"
 
 
 def _run(args: list[str], cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    proc = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=900, encoding="utf-8")
     assert proc.returncode == 0, f"{' '.join(args)}:\n{proc.stdout[-4000:]}\n{proc.stderr[-3000:]}"
     return proc
 
@@ -39,7 +39,7 @@ def unit_tests() -> list[str]:
 
 def test_every_unit_test_is_built() -> None:
     """A new cpp/tests/NAME.cpp runs only if the CMake project lists it."""
-    listed = re.findall(r"^relsph_unit_test\((\w+)", (UNITS / "CMakeLists.txt").read_text(), re.M)
+    listed = re.findall(r"^relsph_unit_test\((\w+)", (UNITS / "CMakeLists.txt").read_text(encoding="utf-8"), re.M)
     assert unit_tests() and sorted(listed) == unit_tests()
 
 

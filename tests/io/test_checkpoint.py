@@ -49,7 +49,7 @@ def run_cli(config: Path, *args: str, prelude: str = "") -> subprocess.Completed
     """``relsph run CONFIG ARGS`` in a fresh interpreter; ``prelude`` runs first (to plant a kill)."""
     script = f"import sys\n{prelude}\nfrom relsph import cli\nsys.exit(cli.main(['run', {str(config)!r}, *{list(args)!r}]))\n"
     return subprocess.run([sys.executable, "-c", script], cwd=config.parent, capture_output=True, text=True,
-                          timeout=HANG_GUARD_S)
+                          timeout=HANG_GUARD_S, encoding="utf-8")
 
 
 # after the N-th checkpoint is written (or while the N-th is written), the process kills itself
@@ -114,7 +114,7 @@ def test_resume_after_kill_is_bit_identical(tmp_path: Path, make: Any) -> None:
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     for d in (whole, killed):
         d.mkdir()
-        (d / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+        (d / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}), encoding="utf-8")
     proc = run_cli(whole / "c.yaml", "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert not checkpoint_path(whole / "run.h5").exists()  # removed once the run has ended
@@ -134,7 +134,7 @@ def test_resume_after_kill_is_bit_identical(tmp_path: Path, make: Any) -> None:
 @pytest.mark.slow
 def test_kill_during_a_checkpoint_write_keeps_the_previous_one(tmp_path: Path) -> None:
     config = gubser_freezeout()
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}), encoding="utf-8")
     whole = tmp_path / "whole.h5"
     assert run_cli(tmp_path / "c.yaml", "--quiet", "--output", str(whole)).returncode == 0
 
@@ -154,7 +154,7 @@ def test_kill_during_a_checkpoint_write_keeps_the_previous_one(tmp_path: Path) -
 def test_resume_errors(tmp_path: Path) -> None:
     config = gubser_freezeout()
     path = tmp_path / "c.yaml"
-    path.write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}))
+    path.write_text(yaml.safe_dump({**config, "output": {**config["output"], "file": "run.h5"}}), encoding="utf-8")
     proc = run_cli(path, "--quiet", "--resume")
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [
@@ -163,7 +163,7 @@ def test_resume_errors(tmp_path: Path) -> None:
     assert run_cli(path, "--quiet", prelude=KILL_AFTER.format(n=1)).returncode == -9
     other = tmp_path / "other.yaml"
     other.write_text(yaml.safe_dump({**config, "time": {"tau_end": 2.5},
-                                     "output": {**config["output"], "file": "run.h5"}}))
+                                     "output": {**config["output"], "file": "run.h5"}}), encoding="utf-8")
     proc = run_cli(other, "--quiet", "--resume")
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert "was written by another configuration" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from relsph.output import read_output
-from hydro_run import HANG_GUARD_S
+from hydro_run import HANG_GUARD_S, cli_env
 
 INPUT = Path(__file__).resolve().parents[2] / "input"
 
@@ -24,11 +24,12 @@ def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         capture_output=True,
         text=True,
         timeout=HANG_GUARD_S,
+        encoding="utf-8",
     )
 
 
 def write_yaml(path: Path, data: Any) -> Path:
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
 
@@ -129,6 +130,16 @@ def test_successful_tiny_run(tmp_path: Path) -> None:
     assert "tiny.h5 (2 snapshots)" in text
 
 
+def test_a_terminal_that_cannot_show_utf8_gets_escapes(tmp_path: Path) -> None:
+    """A terminal in an ASCII (or Latin-1, C) locale: the summary's symbols (µs) come out as
+    escapes, and the finished run exits 0 instead of ending in a UnicodeEncodeError."""
+    path = write_yaml(tmp_path / "c.yaml", tiny_bjorken())
+    proc = subprocess.run([sys.executable, "-m", "relsph", "run", str(path)], cwd=tmp_path, capture_output=True,
+                          timeout=HANG_GUARD_S, env=cli_env(PYTHONIOENCODING="ascii"))
+    assert proc.returncode == 0 and b"Traceback" not in proc.stderr, proc.stderr
+    assert proc.stdout.startswith(b"relsph: run ok\n") and b"\\xb5s/particle-step" in proc.stdout
+
+
 def test_output_option_set_and_quiet(tmp_path: Path) -> None:
     path = write_yaml(tmp_path / "c.yaml", tiny_bjorken())
     proc = relsph(
@@ -189,7 +200,7 @@ _core.Simulation = Failing
 sys.exit(cli.main(["run", {str(path)!r}]))
 """
     proc = subprocess.run(
-        [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S
+        [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S, encoding="utf-8"
     )
     line = assert_one_line_error(proc, 1)
     engine = "relsph: engine: non-finite position of particle 3 at tau = 0.61 fm/c"

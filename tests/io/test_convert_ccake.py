@@ -113,12 +113,12 @@ def ic_file(tmp_path: Path) -> Path:
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "relsph", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "relsph", *args], capture_output=True, text=True, encoding="utf-8")
 
 
 def test_viscous_gubser_example_lists_unmapped_keys_and_fails(tmp_path: Path, ic_file: Path) -> None:
     src = tmp_path / "ccake.yaml"
-    src.write_text(VISCOUS_GUBSER)
+    src.write_text(VISCOUS_GUBSER, encoding="utf-8")
     out = tmp_path / "relsph.yaml"
     proc = _cli("convert-ccake", str(src), str(out))
     assert proc.returncode == 2
@@ -141,7 +141,7 @@ def test_viscous_gubser_example_lists_unmapped_keys_and_fails(tmp_path: Path, ic
 
 def test_viscous_gubser_example_translation(tmp_path: Path, ic_file: Path) -> None:
     src = tmp_path / "ccake.yaml"
-    src.write_text(VISCOUS_GUBSER)
+    src.write_text(VISCOUS_GUBSER, encoding="utf-8")
     out = tmp_path / "sub" / "relsph.yaml"
     out.parent.mkdir()
     proc = _cli("convert-ccake", str(src), str(out), "--allow-unmapped")
@@ -166,12 +166,12 @@ def test_viscous_gubser_example_translation(tmp_path: Path, ic_file: Path) -> No
     assert c.phi7 == pytest.approx(9 / 70) and c.vorticity is False
     assert cfg.hydro.bulk.model == "off" and cfg.hydro.diffusion.model == "off"
     assert cfg.hydro.initial == "auto"
-    assert "unmapped output.txt_evolution" in out.read_text()
+    assert "unmapped output.txt_evolution" in out.read_text(encoding="utf-8")
 
 
 def test_ideal_iccing_translates_completely(tmp_path: Path, ic_file: Path) -> None:
     src = tmp_path / "ccake.yaml"
-    src.write_text(IDEAL)
+    src.write_text(IDEAL, encoding="utf-8")
     out = tmp_path / "relsph.yaml"
     proc = _cli("convert-ccake", str(src), str(out))
     assert proc.returncode == 0, proc.stderr
@@ -233,7 +233,7 @@ def test_untranslatable_initial_conditions(tmp_path: Path, edit: dict, message: 
     with pytest.raises(CcakeTranslationError, match=message):
         translate_ccake(data, tmp_path)
     src = tmp_path / "c.yaml"
-    src.write_text(yaml.safe_dump(data))
+    src.write_text(yaml.safe_dump(data), encoding="utf-8")
     proc = _cli("convert-ccake", str(src), str(tmp_path / "o.yaml"), "--allow-unmapped")
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert proc.stderr.startswith("relsph: convert-ccake: ")

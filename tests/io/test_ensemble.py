@@ -55,7 +55,7 @@ def events_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture
 def config(tmp_path: Path) -> Path:
     path = tmp_path / "ebe.yaml"
-    path.write_text(CONFIG)
+    path.write_text(CONFIG, encoding="utf-8")
     return path
 
 
@@ -107,8 +107,8 @@ def test_partial_ensemble_resumes_only_the_rest(client: Any, config: Path, event
     rows = run_events(config, str(events_file), client, out, progress=False)
     assert [int(r["event"]) for r in rows] == list(range(6)) and all(r["status"] == "ok" for r in rows)
     assert {k: (out / f"event_{k:04d}.h5").stat().st_mtime_ns for k in (0, 1)} == stamps
-    assert (out / "logs" / "event_0000.log").read_text().count("# relsph ensemble event") == 1
-    assert (out / "logs" / "event_0005.log").read_text().count("# relsph ensemble event") == 1
+    assert (out / "logs" / "event_0000.log").read_text(encoding="utf-8").count("# relsph ensemble event") == 1
+    assert (out / "logs" / "event_0005.log").read_text(encoding="utf-8").count("# relsph ensemble event") == 1
     # another configuration is refused in that folder, unless forced
     with pytest.raises(EnsembleError, match="holds results of another configuration"):
         run_events(config, str(events_file), client, out, overrides=["time.tau_end=0.63"], progress=False)
@@ -117,7 +117,7 @@ def test_partial_ensemble_resumes_only_the_rest(client: Any, config: Path, event
 def write_text_event(path: Path, grid: np.ndarray, step: float) -> None:
     lines = ["# event 0", f"# mult  = {step * step * float(grid.sum()):.12g}"]
     lines += [" ".join(repr(float(v)) for v in row) for row in grid]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def test_failing_event_is_recorded_and_the_rest_finish(client: Any, config: Path, events_file: Path, tmp_path: Path) -> None:
@@ -126,7 +126,7 @@ def test_failing_event_is_recorded_and_the_rest_finish(client: Any, config: Path
     with h5py.File(events_file, "r") as f:
         for k in range(3):
             write_text_event(folder / f"{k}.dat", f[f"event_{k}"][()], 0.5)
-    (folder / "1.dat").write_text("# event 1\n1 2 x\n")  # unreadable
+    (folder / "1.dat").write_text("# event 1\n1 2 x\n", encoding="utf-8")  # unreadable
     rows = run_events(config, str(folder), client, tmp_path / "ens", progress=False)
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
     assert rows[1]["attempts"] == 2 and "1.dat" in rows[1]["error"] and "cannot read 'x'" in rows[1]["error"]

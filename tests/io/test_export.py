@@ -67,7 +67,7 @@ CHARGED_CONFIG = {"eos": {"type": "conformal", "c": 4.6332309550, "T0": 0.2,
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=HANG_GUARD_S, env=cli_env(PATH="/usr/bin:/bin"))
+                          text=True, timeout=HANG_GUARD_S, env=cli_env(PATH="/usr/bin:/bin"), encoding="utf-8")
 
 
 def _one_line_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> None:
@@ -95,7 +95,7 @@ def gubser_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
                                   "T_hat": 1.2, "extent": 4.0},
            "sph": {"h": 0.5}, "time": {"tau_end": 3.0}, "freezeout": {"temperature": 0.15},
            "output": {"file": "g.h5"}}
-    (d / "g.yaml").write_text(yaml.safe_dump(cfg))
+    (d / "g.yaml").write_text(yaml.safe_dump(cfg), encoding="utf-8")
     proc = _cli("run", "g.yaml", "-q", cwd=d)
     assert proc.returncode == 0, proc.stderr
     return d / "g.h5"
@@ -116,7 +116,7 @@ def test_cli_export_every_format(gubser_run: Path, tmp_path: Path) -> None:
     assert_surfaces_close(s, read_iss(tmp_path / "iss"), rtol=2e-6, atol_scale=1e-7)
     back = read_ccake(tmp_path / "freeze_out.dat", value=s.value)
     assert_surfaces_close(s, back, rtol=1e-9, atol_scale=1e-11)
-    lines = (tmp_path / "freeze_out.dat").read_text().splitlines()
+    lines = (tmp_path / "freeze_out.dat").read_text(encoding="utf-8").splitlines()
     assert lines[0] == "# 0 0 0" and len(lines) == len(s) + 1
     assert {len(line.split()) for line in lines[1:]} == {40}
     assert {line.split()[-1] for line in lines[1:]} == {"2"}  # CCAKE's code of conformal
@@ -129,7 +129,7 @@ def test_cli_export_every_format(gubser_run: Path, tmp_path: Path) -> None:
     u_dot = np.einsum("ij,ij->i", data[:, 8:12], data[:, 4:8])
     assert u_dot.sum() == pytest.approx(s.volume * 1.0, rel=1e-12)
     config = dict(line.split(None, 1) for line in
-                  (tmp_path / "smash" / "config").read_text().splitlines())
+                  (tmp_path / "smash" / "config").read_text(encoding="utf-8").splitlines())
     assert Path(config["surface_file"].strip()) == (tmp_path / "smash" / "freezeout.dat").resolve()
     assert float(config["cs2"]) == pytest.approx(1 / 3, rel=1e-6) and config["shear"].strip() == "0"
 
@@ -156,7 +156,7 @@ def test_cli_export_errors(gubser_run: Path, tmp_path: Path) -> None:
 
 def _params(path: Path) -> list[tuple[str, str]]:
     out = []
-    for line in path.read_text().splitlines():
+    for line in path.read_text(encoding="utf-8").splitlines():
         key, eq, value = line.split("#", 1)[0].partition("=")
         if eq:
             out.append((key.strip(), value.strip()))
@@ -181,7 +181,7 @@ def test_iss_parameter_file_is_complete(tmp_path: Path) -> None:
     assert set(keys) == set(ISS_DEFAULT_PARAMETERS)
     # a template keeps its own values for keys that do not describe the surface
     template = tmp_path / "t.dat"
-    template.write_text("MC_sampling = 2   # mine\nhydro_mode = 0\n")
+    template.write_text("MC_sampling = 2   # mine\nhydro_mode = 0\n", encoding="utf-8")
     write_iss(s, tmp_path / "b", template=template)
     values = dict(_params(tmp_path / "b" / "iSS_parameters.dat"))
     assert values["MC_sampling"] == "2" and values["hydro_mode"] == "1"
@@ -204,7 +204,7 @@ def test_iss_charged_run_writes_baryon_density(tmp_path: Path) -> None:
     assert messages == []
     data = np.fromfile(paths["surface"], dtype="<f4").reshape(-1, 34)
     np.testing.assert_allclose(data[:, 29], th["n_B"], rtol=1e-6)
-    music = paths["music_input"].read_text().splitlines()
+    music = paths["music_input"].read_text(encoding="utf-8").splitlines()
     assert "EOS_to_use 14" in music and "Include_Rhob_Yes_1_No_0 1" in music
     assert dict(_params(paths["parameters"]))["turn_on_rhob"] == "1"
 
@@ -231,7 +231,7 @@ def _bqssampler_read(path: Path, dimension: int, hyperbolic: bool = True) -> dic
     [eta], s, E, T, muB, muS, muQ, w, cs2, nB, nS, nQ, 12 diffusion components."""
     tokens = []
     header = None
-    for line in path.read_text().splitlines():
+    for line in path.read_text(encoding="utf-8").splitlines():
         if line.startswith("#"):
             header = header or [float(x) for x in line[1:].split()]
             continue
@@ -322,7 +322,7 @@ def test_ccake_layouts_round_trip(tmp_path: Path, layout: str, widths: tuple[int
 def test_ccake_header_missing_is_an_error(tmp_path: Path) -> None:
     s = surface_of("milne", 2, n=3)
     path = write_ccake(s, tmp_path / "a.dat")
-    path.write_text("\n".join(path.read_text().splitlines()[1:]) + "\n")
+    path.write_text("\n".join(path.read_text(encoding="utf-8").splitlines()[1:]) + "\n", encoding="utf-8")
     read_ccake(path)  # the surface is readable
     with pytest.raises(Exception, match="no '# B S Q' header"):
         read_ccake(path, extras=True)

@@ -26,10 +26,10 @@ from scenes import VISCOUS, trento_event, trento_run
 
 def run_cli(cfg: dict[str, Any], tmp_path: Path, name: str) -> tuple[str, dict[str, Any]]:
     path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
     proc = subprocess.run(
         [sys.executable, "-m", "relsph", "run", str(path), "-o", f"{name}.h5"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env(),
+        cwd=tmp_path, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env(), encoding="utf-8"
     )  # fmt: skip
     line = one_line_error(proc, 1, "relsph: engine: ", f"group failure) are in {name}.h5")
     return line, read_output(tmp_path / f"{name}.h5")

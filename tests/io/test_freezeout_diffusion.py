@@ -219,7 +219,7 @@ def diffusion_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
                      "shear": {"model": "constant", "eta_over_s": 0.2,
                                "second_order": "israel-stewart"}},
            "output": {"file": "d.h5", "progress": "off"}}
-    (d / "d.yaml").write_text(yaml.safe_dump(cfg))
+    (d / "d.yaml").write_text(yaml.safe_dump(cfg), encoding="utf-8")
     proc = _cli("run", "d.yaml", "-q", cwd=d)
     assert proc.returncode == 0, proc.stderr
     return d / "d.h5"
@@ -251,7 +251,7 @@ def test_iss_binary_has_the_baryon_current(diffusion_run: Path, tmp_path: Path) 
     params = dict(_params(tmp_path / "iss" / "iSS_parameters.dat"))
     assert params["turn_on_diff"] == "1" and params["include_deltaf_diffusion"] == "1"
     assert params["turn_on_rhob"] == "1"
-    assert "turn_on_baryon_diffusion 1" in (tmp_path / "iss" / "results" / "music_input").read_text()
+    assert "turn_on_baryon_diffusion 1" in (tmp_path / "iss" / "results" / "music_input").read_text(encoding="utf-8")
     back = read_iss(tmp_path / "iss")
     assert back.has_diffusion
     np.testing.assert_allclose(back.diffusion()[:, 0], V, rtol=1e-6, atol=1e-9)
@@ -268,7 +268,7 @@ def test_ccake_diffusion_columns(diffusion_run: Path, tmp_path: Path, layout: st
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     s = read_surface(diffusion_run)
     V = s.diffusion()
-    lines = out.read_text().splitlines()[1:]
+    lines = out.read_text(encoding="utf-8").splitlines()[1:]
     assert len(lines) == len(s)
     tau = s.position[:, 0]
     for row, line in enumerate(lines):  # columns 27-38: q_X^mu, coordinate q^eta = (tau V^eta)/tau

@@ -238,7 +238,7 @@ def test_read_surface_rejects_bad_files(tmp_path: Path) -> None:
     with pytest.raises(FreezeoutError, match="file not found"):
         read_surface(tmp_path / "missing.h5")
     junk = tmp_path / "junk.h5"
-    junk.write_text("not hdf5")
+    junk.write_text("not hdf5", encoding="utf-8")
     with pytest.raises(FreezeoutError, match="cannot read .*junk.h5 as HDF5"):
         read_surface(junk)
     nogroup = tmp_path / "nogroup.h5"
@@ -441,24 +441,24 @@ def test_iss_binary_columns_hand_computed(tmp_path: Path) -> None:
 def test_iss_parameter_files(tmp_path: Path) -> None:
     s2 = surface_of("milne", 2)
     paths = write_iss(s2, tmp_path / "a")
-    music = paths["music_input"].read_text().splitlines()
+    music = paths["music_input"].read_text(encoding="utf-8").splitlines()
     for line in ("freeze_surface_in_binary 1", "Include_Bulk_Visc_Yes_1_No_0 1",
                  "Include_Rhob_Yes_1_No_0 0", "turn_on_baryon_diffusion 0", "EOS_to_use 9",
                  "relsph_criterion temperature", "relsph_dimension 2"):
         assert line in music
-    params = paths["parameters"].read_text()
+    params = paths["parameters"].read_text(encoding="utf-8")
     for line in ("hydro_mode = 1", "turn_on_bulk = 1", "turn_on_rhob = 0",
                  "include_deltaf_shear = 1", "include_deltaf_bulk = 1"):
         assert line in params.splitlines()
     ideal = surface_of("milne", 3, viscous=False)
-    params = write_iss(ideal, tmp_path / "b")["parameters"].read_text().splitlines()
+    params = write_iss(ideal, tmp_path / "b")["parameters"].read_text(encoding="utf-8").splitlines()
     assert "hydro_mode = 2" in params and "include_deltaf_shear = 0" in params
     assert "turn_on_bulk = 0" in params
     # a template keeps its other lines and comments; our keys are replaced or appended
     template = tmp_path / "template.dat"
-    template.write_text("hydro_mode = 0     # mode\nMC_sampling = 2\nturn_on_bulk = 1  # b\n")
+    template.write_text("hydro_mode = 0     # mode\nMC_sampling = 2\nturn_on_bulk = 1  # b\n", encoding="utf-8")
     text = write_iss(ideal, tmp_path / "c", template=template,
-                     parameters={"randomSeed": 5})["parameters"].read_text().splitlines()
+                     parameters={"randomSeed": 5})["parameters"].read_text(encoding="utf-8").splitlines()
     assert text[0].startswith("hydro_mode = 2") and "# mode" in text[0]
     assert text[1] == "MC_sampling = 2" and text[2].startswith("turn_on_bulk = 0")
     assert "randomSeed = 5" in text and "quantum_statistics = 1" in text
@@ -493,7 +493,7 @@ def test_ccake_round_trip(tmp_path: Path, coordinates: str, dimension: int) -> N
     mu = np.random.default_rng(3).uniform(-0.02, 0.02, (len(s), 3))
     s = s.replace(chemical_potential=mu)
     path = write_ccake(s, tmp_path / "freeze_out.dat", layout="2025")
-    rows = path.read_text().splitlines()
+    rows = path.read_text(encoding="utf-8").splitlines()
     assert len(rows) == len(s)
     assert all(len(r.split()) == len(ccake_columns(dimension, "2025")) for r in rows)
     back = read_ccake(path, coordinates=coordinates, value=T_FO)
@@ -532,16 +532,16 @@ def test_ccake_rejects(tmp_path: Path) -> None:
     with pytest.raises(FreezeoutError, match=r"\(2\+1\)D or \(3\+1\)D"):
         write_ccake(surface_of("milne", 1), tmp_path / "x.dat")
     bad = tmp_path / "bad.dat"
-    bad.write_text("1 2 3\n")
+    bad.write_text("1 2 3\n", encoding="utf-8")
     with pytest.raises(FreezeoutError, match="24, 29, 39, 40, 44, 45 columns .*, got 3"):
         read_ccake(bad)
-    bad.write_text(" ".join(["1"] * 24) + "\n" + " ".join(["1"] * 23) + "\n")
+    bad.write_text(" ".join(["1"] * 24) + "\n" + " ".join(["1"] * 23) + "\n", encoding="utf-8")
     with pytest.raises(FreezeoutError, match="line 2: 23 columns"):
         read_ccake(bad)
-    bad.write_text(" ".join(["1"] * 23) + " x\n")
+    bad.write_text(" ".join(["1"] * 23) + " x\n", encoding="utf-8")
     with pytest.raises(FreezeoutError, match="line 1: not a number"):
         read_ccake(bad)
-    bad.write_text("\n")
+    bad.write_text("\n", encoding="utf-8")
     with pytest.raises(FreezeoutError, match="empty file"):
         read_ccake(bad)
 

@@ -80,7 +80,7 @@ def _frzout_runner() -> list[str] | None:
     other = os.environ.get("RELSPH_FRZOUT_PYTHON")
     if other:
         probe = subprocess.run([other, "-c", "import frzout"], capture_output=True, text=True,
-                               timeout=HANG_GUARD_S, env=cli_env())
+                               timeout=HANG_GUARD_S, env=cli_env(), encoding="utf-8")
         assert probe.returncode == 0, f"RELSPH_FRZOUT_PYTHON={other} cannot import frzout:\n{probe.stderr}"
         return [other]
     return None
@@ -112,10 +112,10 @@ def test_frzout_samples_relsph_spectra(tmp_path: Path) -> None:
     npz = write_frzout(surface, tmp_path / "g.npz", ymax=YMAX, viscous=False)
 
     script = tmp_path / "sample.py"
-    script.write_text(SAMPLER)
+    script.write_text(SAMPLER, encoding="utf-8")
     out = tmp_path / "sampled.npz"
     proc = subprocess.run([*runner, str(script), str(npz), str(out), str(EVENTS), str(T_FO)],
-                          capture_output=True, text=True, timeout=1800, env=cli_env())
+                          capture_output=True, text=True, timeout=1800, env=cli_env(), encoding="utf-8")
     assert proc.returncode == 0, proc.stderr[-3000:]
     got = dict(np.load(out))
 

@@ -113,7 +113,7 @@ def test_one_line_errors(run: Path, tmp_path: Path) -> None:
         Medium(plain)
     proc = subprocess.run(
         [sys.executable, "-m", "relsph", "export", "music-history", str(plain), str(tmp_path / "e.dat"), "--dx", "0.5", "--dtau", "0.1"],
-        capture_output=True, text=True,
+        capture_output=True, text=True, encoding="utf-8"
     )  # fmt: skip
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert proc.stderr.startswith("relsph: history:") and "no stored history steps" in proc.stderr
@@ -144,7 +144,7 @@ def test_music_history_layout_and_values(run: Path, tmp_path: Path) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "relsph", "export", "music-history", str(run), str(out), "--dx", "0.25", "--dtau", "0.1",
          "--x-max", "3"],
-        capture_output=True, text=True,
+        capture_output=True, text=True, encoding="utf-8"
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     header, cells = read_music_history(out)

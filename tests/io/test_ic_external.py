@@ -74,7 +74,7 @@ def write_trento_text(path: Path, grid: np.ndarray, event: int = 0, step: float 
         "# e3    = 0.08961920965",
     ]
     lines += [" ".join(repr(float(v)) for v in row) for row in grid]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
 
@@ -174,7 +174,7 @@ def test_trento_energy_interpretation_and_total_check(tmp_path: Path) -> None:
 
 def _text_grid(tmp_path: Path, lines: list[str]) -> Path:
     path = tmp_path / "bad.dat"
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
 
@@ -299,7 +299,7 @@ def write_ccake(path: Path, cells: dict[str, np.ndarray], extra: Optional[dict[s
     table = np.stack([cols[c] for c in CCAKE_COLUMNS], axis=1)
     lines = [f"#0 {DX} {DY} {DETA} 0 {cells['x'].min()} {cells['y'].min()} {cells['eta'].min()}"]
     lines += [" ".join(repr(float(v)) for v in row) for row in table]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
 
@@ -341,7 +341,7 @@ def test_iccing_round_trip(tmp_path: Path) -> None:
     cells = ccake_rows(2, np.random.default_rng(2))
     table = np.stack([cells["x"], cells["y"], cells["e"], *([np.zeros(cells["e"].size)] * 3)], axis=1)
     path = tmp_path / "iccing.dat"
-    path.write_text(f"0 {DX} {DY} 0 -1 -1.2\n" + "\n".join(" ".join(f"{v:.12g}" for v in r) for r in table) + "\n")
+    path.write_text(f"0 {DX} {DY} 0 -1 -1.2\n" + "\n".join(" ".join(f"{v:.12g}" for v in r) for r in table) + "\n", encoding="utf-8")
     state = from_ccake(path, 2, TAU0, energy_cutoff=0.0)
     keep = cells["e"] > 0
     np.testing.assert_allclose(state.position, np.stack([cells["x"][keep], cells["y"][keep]], axis=1), atol=1e-11)
@@ -364,7 +364,7 @@ def test_iccing_round_trip(tmp_path: Path) -> None:
 def test_ccake_charges_are_rejected(tmp_path: Path, fmt: str, column: str, message: str) -> None:
     cells = ccake_rows(2, np.random.default_rng(3))
     path = write_ccake(tmp_path / "ic.dat", cells)
-    lines = path.read_text().splitlines()
+    lines = path.read_text(encoding="utf-8").splitlines()
     if fmt == "iccing":
         names = ["x", "y", "e", "rhoB", "rhoS", "rhoQ"]
         rows = [[float(v) for v in line.split()] for line in lines[1:]]
@@ -378,7 +378,7 @@ def test_ccake_charges_are_rejected(tmp_path: Path, fmt: str, column: str, messa
     fields = lines[6].split()  # line 7 of the file
     fields[names_all.index(column)] = "0.25"
     lines[6] = " ".join(fields)
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(InitialConditionError, match=message) as err:
         from_ccake(path, 2, TAU0)
     assert str(err.value).startswith("relsph: initial_conditions.file: ") and "\n" not in str(err.value)
@@ -386,7 +386,7 @@ def test_ccake_charges_are_rejected(tmp_path: Path, fmt: str, column: str, messa
 
 def _ccake_lines(tmp_path: Path, dimension: int = 2) -> tuple[Path, list[str]]:
     path = write_ccake(tmp_path / "ic.dat", ccake_rows(dimension, np.random.default_rng(4)))
-    return path, path.read_text().splitlines()
+    return path, path.read_text(encoding="utf-8").splitlines()
 
 
 def _replace(line: str, column: str, value: str) -> str:
@@ -418,7 +418,7 @@ def _replace(line: str, column: str, value: str) -> str:
 def test_ccake_malformed(tmp_path: Path, edit: Any, message: str) -> None:
     _, lines = _ccake_lines(tmp_path)
     path = tmp_path / "foo.dat"
-    path.write_text("\n".join(edit(lines)) + "\n")
+    path.write_text("\n".join(edit(lines)) + "\n", encoding="utf-8")
     with pytest.raises(InitialConditionError, match=message) as err:
         from_ccake(path, 2, TAU0)
     assert str(err.value).startswith(f"relsph: initial_conditions.file: {path}: ") and "\n" not in str(err.value)
@@ -427,11 +427,11 @@ def test_ccake_malformed(tmp_path: Path, edit: Any, message: str) -> None:
 def test_ccake_blank_and_comment_lines_are_skipped(tmp_path: Path) -> None:
     path, lines = _ccake_lines(tmp_path)
     reference = from_ccake(path, 2, TAU0)
-    path.write_text("\n".join(lines[:3] + ["", "# a comment", "   "] + lines[3:]) + "\n")
+    path.write_text("\n".join(lines[:3] + ["", "# a comment", "   "] + lines[3:]) + "\n", encoding="utf-8")
     again = from_ccake(path, 2, TAU0)
     np.testing.assert_array_equal(again.position, reference.position)
     # a malformed row is named by its line number in the file, comments included
-    path.write_text("\n".join(lines[:3] + ["", "# a comment"] + [" ".join(lines[3].split()[:5])] + lines[4:]) + "\n")
+    path.write_text("\n".join(lines[:3] + ["", "# a comment"] + [" ".join(lines[3].split()[:5])] + lines[4:]) + "\n", encoding="utf-8")
     with pytest.raises(InitialConditionError, match=r"line 6: expected 17 columns, got 5$"):
         from_ccake(path, 2, TAU0)
     assert read_ccake(write_ccake(tmp_path / "ok.dat", ccake_rows(3, np.random.default_rng(4)))).format == "ccake"
@@ -456,7 +456,7 @@ def test_ccake_config_and_viscous_wiring(tmp_path: Path) -> None:
     # ICCING files carry no viscous state
     cells = ccake_rows(2, np.random.default_rng(6))
     table = np.stack([cells["x"], cells["y"], cells["e"], *([np.zeros(cells["e"].size)] * 3)], axis=1)
-    (tmp_path / "iccing.dat").write_text(f"0 {DX} {DY} 0 -1 -1.2\n" + "\n".join(" ".join(map(repr, r)) for r in table.tolist()))
+    (tmp_path / "iccing.dat").write_text(f"0 {DX} {DY} 0 -1 -1.2\n" + "\n".join(" ".join(map(repr, r)) for r in table.tolist()), encoding="utf-8")
     iccing = {"initial_conditions": {"type": "ccake", "file": "iccing.dat", "energy_cutoff": 0.0}, "hydro": {"shear": {"model": "constant"}}}
     assert config_from_dict(iccing, base_dir=tmp_path).viscous_initialisation() == "navier_stokes"
     with pytest.raises(ConfigError, match=r"hydro.initial analytic: initial_conditions.file iccing.dat carries no initial shear stress"):

@@ -60,7 +60,7 @@ def test_log_file_and_levels(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     warning = [line for line in proc.stderr.splitlines() if line.startswith("relsph: warning: freezeout.temperature")]
     assert len(warning) == 1 and proc.stderr.count("\n") == 1  # console: warnings only (default)
-    text = log.read_text().splitlines()
+    text = log.read_text(encoding="utf-8").splitlines()
     assert any(" INFO relsph.run: run: 21 particles, dimension 1 milne" in line for line in text)
     assert sum(" INFO relsph.run: snapshot " in line for line in text) == 2  # tau0 and tau_end
     assert any(" INFO relsph.run: run ok: 2 steps, final tau = 0.62 fm/c" in line for line in text)
@@ -69,7 +69,7 @@ def test_log_file_and_levels(tmp_path: Path) -> None:
 
     proc = relsph("run", str(path), "--quiet", "--log-level", "error", "--log-file", str(log), cwd=tmp_path)
     assert proc.returncode == 0 and proc.stderr == ""
-    assert log.read_text() == ""  # replaced, and nothing at error level
+    assert log.read_text(encoding="utf-8") == ""  # replaced, and nothing at error level
 
     proc = relsph("run", str(path), "--quiet", "--log-level", "debug", cwd=tmp_path)
     assert proc.returncode == 0

@@ -360,7 +360,7 @@ def test_read_output_rejects_foreign_files(tmp_path: Path) -> None:
         read_output(other)
     assert str(info.value) == f"relsph: output: {other} is not a relsph output file (no group 'conservation')"
     text = tmp_path / "text.h5"
-    text.write_text("not hdf5")
+    text.write_text("not hdf5", encoding="utf-8")
     with pytest.raises(OutputError, match=r"^relsph: output: cannot read .* as HDF5"):
         read_output(text)
 

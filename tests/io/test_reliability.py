@@ -22,7 +22,7 @@ from relsph.run import RunError, _cores, run_simulation
 
 def relsph(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env()
+        [sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env(), encoding="utf-8"
     )
 
 
@@ -65,7 +65,7 @@ def tiny(file: str = "tiny.h5", **time_: Any) -> dict[str, Any]:
 
 
 def write_yaml(path: Path, data: Any) -> Path:
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
 
@@ -197,7 +197,7 @@ def test_stale_temporary_file_of_a_killed_run_is_removed(tmp_path: Path) -> None
     target = tmp_path / "out.h5"
     stale = tmp_path / ".out.h5.tmp-999999"
     stale.write_bytes(b"half written")
-    (tmp_path / ".out.h5.lock").write_text("999999\n")  # its lock file (the lock died with it)
+    (tmp_path / ".out.h5.lock").write_text("999999\n", encoding="utf-8")  # its lock file (the lock died with it)
     run_simulation(config_from_dict(tiny(str(target))))
     assert not stale.exists()
     assert read_output(target)["run"]["status"] == "ok"
@@ -206,9 +206,9 @@ def test_stale_temporary_file_of_a_killed_run_is_removed(tmp_path: Path) -> None
 
 def test_plot_out_existing_file(tmp_path: Path) -> None:
     run_simulation(config_from_dict(tiny(str(tmp_path / "run.h5"))))
-    (tmp_path / "notes.txt").write_text("keep me")
+    (tmp_path / "notes.txt").write_text("keep me", encoding="utf-8")
     one_line_error(relsph("plot", "run.h5", "--out", "notes.txt", cwd=tmp_path), 2, "--out notes.txt exists and is not a directory")
-    assert (tmp_path / "notes.txt").read_text() == "keep me"
+    assert (tmp_path / "notes.txt").read_text(encoding="utf-8") == "keep me"
 
 
 # ------------------------------------------------------------------------------ signals
@@ -252,7 +252,7 @@ def test_signals_end_the_run_the_same_way(tmp_path: Path, signum: int, code: int
 def test_deposit_file_sources_only(tmp_path: Path) -> None:
     """sources with only type: file deposits: no jets, so no jet_energy column (was an h5py
     traceback at the first conservation write); the deposited energy is in the table."""
-    (tmp_path / "dep.txt").write_text("tau x y eta dE dpx dpy dpeta dnB dnS dnQ\n1.01 0 0 0 0.5 0 0 0 0 0 0\n")
+    (tmp_path / "dep.txt").write_text("tau x y eta dE dpx dpy dpeta dnB dnS dnQ\n1.01 0 0 0 0.5 0 0 0 0 0 0\n", encoding="utf-8")
     data = tiny(str(tmp_path / "dep.h5"))
     data["sources"] = [{"type": "file", "path": str(tmp_path / "dep.txt"), "duration": 0.01}]
     result = run_simulation(config_from_dict(data))
@@ -328,14 +328,14 @@ def test_huge_particle_count_is_refused_before_allocating(tmp_path: Path) -> Non
     env = cli_env(RELSPH_MEMORY_LIMIT=str(64 * 2**30))
     for command in ("run", "check"):
         proc = subprocess.run([sys.executable, "-m", "relsph", command, "c.yaml"], cwd=tmp_path,
-                              capture_output=True, text=True, env=env, timeout=HANG_GUARD_S)  # fmt: skip
+                              capture_output=True, text=True, env=env, timeout=HANG_GUARD_S, encoding="utf-8")  # fmt: skip
         line = one_line_error(proc, 2, "initial_conditions.spacing: 400040001 particles need about")
         assert "bytes per particle, docs/performance.md), more than the 68.7 GB of memory" in line
     assert list(tmp_path.iterdir()) == [tmp_path / "c.yaml"]
     # an explicit limit (a batch job's) counts too
     env = cli_env(RELSPH_MEMORY_LIMIT="100000")
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml", "--set", "initial_conditions.spacing=0.01"],
-                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=HANG_GUARD_S)  # fmt: skip
+                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=HANG_GUARD_S, encoding="utf-8")  # fmt: skip
     assert proc.returncode == 2 and "40401 particles need about" in proc.stderr and "100 kB" in proc.stderr
 
 
@@ -394,7 +394,7 @@ def test_wrong_messages_fixed(tmp_path: Path) -> None:
             "time": {"tau_end": 0.04, "dt": 0.01}, "output": {"file": "b.h5"},
             "eos": {"type": "lattice", "table": "bad.h5"}}  # fmt: skip
     write_yaml(tmp_path / "b.yaml", blob)
-    (tmp_path / "bad.h5").write_text("not a table")
+    (tmp_path / "bad.h5").write_text("not a table", encoding="utf-8")
     one_line_error(relsph("run", "b.yaml", cwd=tmp_path), 2, "relsph: config: eos.table: cannot use bad.h5 as the lattice EoS table")
     line = one_line_error(relsph("run", "b.yaml", "--set", "eos.table=none.h5", cwd=tmp_path), 2, "eos.table", "does not exist")
     assert "relsph: relsph:" not in line and line.count("relsph:") == 1
@@ -404,7 +404,7 @@ def test_corrupt_npz_messages(tmp_path: Path) -> None:
     import numpy as np
 
     write_yaml(tmp_path / "c.yaml", tiny())
-    (tmp_path / "bad.npz").write_text("garbage")
+    (tmp_path / "bad.npz").write_text("garbage", encoding="utf-8")
     line = one_line_error(relsph("run", "c.yaml", "--set", "initial_conditions={type: file, path: bad.npz}", cwd=tmp_path), 2,
                           "bad.npz: cannot read as .npz: not a zip archive")  # fmt: skip
     assert "pickle" not in line

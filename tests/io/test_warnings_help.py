@@ -85,9 +85,9 @@ def test_check_counts_the_particles_of_a_file(tmp_path: Path) -> None:
         "initial_conditions": {"type": "file", "path": "disc.npz", "tau0": 0.6, "energy_cutoff": 1e-3},
         "time": {"tau_end": 1.0},
     }  # fmt: skip
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(data), encoding="utf-8")
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env())  # fmt: skip
+                          capture_output=True, text=True, timeout=HANG_GUARD_S, env=cli_env(), encoding="utf-8")  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     n = int(np.count_nonzero(e > 1e-3))
     assert n == 177  # cells inside the disc of radius 1.5 fm (pi 1.5^2 / 0.2^2 = 177)

@@ -30,7 +30,7 @@ def _tool(name: str) -> str | None:
 def _needed(library: Path) -> list[str]:
     """The DT_NEEDED entries of a shared library (readelf from binutils, as auditwheel reads)."""
     out = subprocess.run(["readelf", "-d", str(library)], capture_output=True, text=True,
-                         check=True).stdout
+                         check=True, encoding="utf-8").stdout
     return re.findall(r"\(NEEDED\)\s+Shared library: \[([^\]]+)\]", out)
 
 
@@ -41,9 +41,9 @@ def test_manylinux_wheel_installs_and_passes_tests_without_the_source_tree(tmp_p
     if shutil.which("readelf") is None:
         pytest.skip("no readelf (binutils)")
     proc = subprocess.run(["bash", str(SCRIPT), str(tmp_path)], capture_output=True, text=True,
-                          timeout=1800, env=cli_env(PYTHON=sys.executable))
+                          timeout=1800, env=cli_env(PYTHON=sys.executable), encoding="utf-8")
     assert proc.returncode == 0, f"{proc.stdout[-6000:]}\n{proc.stderr[-3000:]}"
-    summary = dict(line.split("=", 1) for line in (tmp_path / "summary.txt").read_text().splitlines())
+    summary = dict(line.split("=", 1) for line in (tmp_path / "summary.txt").read_text(encoding="utf-8").splitlines())
 
     tag = summary["tag"]
     assert re.fullmatch(r"manylinux_2_\d+_(x86_64|aarch64)", tag), tag

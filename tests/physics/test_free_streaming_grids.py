@@ -78,7 +78,7 @@ def test_iccing_file_matches_the_closed_form(tmp_path: Path) -> None:
     keep = e > 1e-6 * AMPLITUDE
     rows = [f"{float(a)!r} {float(b)!r} {float(c)!r} 0 0 0" for a, b, c in zip(X[keep], Y[keep], e[keep])]
     path = tmp_path / "ic.dat"
-    path.write_text(f"0 {STEP} {STEP} 0 {axis[0]} {axis[0]}\n" + "\n".join(rows) + "\n")
+    path.write_text(f"0 {STEP} {STEP} 0 {axis[0]} {axis[0]}\n" + "\n".join(rows) + "\n", encoding="utf-8")
     cfg = config_from_dict({
         "dimension": 2, "coordinates": "milne",
         "initial_conditions": {"type": "ccake", "file": str(path), "energy_cutoff": 1e-8,
@@ -122,7 +122,7 @@ def test_where_free_streaming_cannot_apply(tmp_path: Path) -> None:
     ccake = tmp_path / "c.dat"
     ccake.write_text("#0 0.2 0.2 0.1 0 -0.2 -0.2 0\n" + "".join(
         f"{a} {b} 0 1.0 0 0 0 0 0 0 0 0 0 0 0 0 0\n" for a in (-0.2, 0.0, 0.2) for b in (-0.2, 0.0, 0.2)
-    ))
+    ), encoding="utf-8")
     with pytest.raises((ConfigError, InitialConditionError), match=r"c\.dat: free streaming applies to ICCING files"):
         build_initial_conditions(config_from_dict({
             "dimension": 2, "coordinates": "milne",

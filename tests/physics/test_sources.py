@@ -174,7 +174,7 @@ def test_bjorken_medium_milne() -> None:
 
 def test_charge_deposit_appears_in_total_baryon_number(tmp_path: Path) -> None:
     path = tmp_path / "deposits.txt"
-    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 3.0 0.0 0.0\n")
+    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 3.0 0.0 0.0\n", encoding="utf-8")
     deposits = _core.read_deposit_file(str(path), 2, "cartesian", ["B"], 0.1, 0.3, 1.0, "sources[0]")
     sim = box(False, 0.3, 0.01, [], deposits, charges=["B"])
     assert sim.conservation()["charges"][0] == 0.0
@@ -189,7 +189,7 @@ def test_charge_deposit_appears_in_total_baryon_number(tmp_path: Path) -> None:
 
 def test_deposits_need_the_charge_evolved(tmp_path: Path) -> None:
     path = tmp_path / "deposits.txt"
-    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 0.0 1.0 0.0\n")
+    path.write_text("tau x y z dE dpx dpy dpz dnB dnS dnQ\n0.05 0.0 0.0 0.0 2.0 0.0 0.0 0.0 0.0 1.0 0.0\n", encoding="utf-8")
     deposits = _core.read_deposit_file(str(path), 2, "cartesian", ["B"], 0.1, 0.3, 1.0, "sources[0]")
     with pytest.raises(_core.EngineError, match=r"sources\[0\].*S"):
         box(False, 0.3, 0.01, [], deposits, charges=["B"])

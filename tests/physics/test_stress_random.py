@@ -150,7 +150,7 @@ def run_cli(folder: Path, cfg: dict[str, Any]) -> tuple[int, str]:
     grid = cfg.pop("_grid", None)
     if grid is not None:
         np.savez(folder / "grid.npz", **grid)
-    (folder / "run.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    (folder / "run.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False), encoding="utf-8")
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         try:
@@ -209,7 +209,7 @@ def test_random_configurations_end_cleanly(tmp_path_factory: pytest.TempPathFact
 
 def relsph_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "relsph", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=HANG_GUARD_S, env=cli_env())  # fmt: skip
+                          timeout=HANG_GUARD_S, env=cli_env(), encoding="utf-8")  # fmt: skip
 
 
 def test_combination_not_built_is_a_config_error(tmp_path: Path) -> None:
@@ -222,7 +222,7 @@ def test_combination_not_built_is_a_config_error(tmp_path: Path) -> None:
         "hydro": {"charges": ["B"], "shear": {"model": "constant", "eta_over_s": 0.1}, "initial": "zero"},
         "time": {"tau_end": 0.03}, "output": {"progress": "off"},
     }  # fmt: skip
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg), encoding="utf-8")
     for args in (["check", "c.yaml"], ["run", "c.yaml", "-o", "c.h5"]):
         proc = relsph_cli(*args, cwd=tmp_path)
         assert proc.returncode == 2, proc.stderr

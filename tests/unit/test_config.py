@@ -65,7 +65,7 @@ def gubser(**sections: Any) -> dict[str, Any]:
 
 
 def write_yaml(path: Path, data: dict[str, Any]) -> Path:
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
 
 
@@ -179,7 +179,7 @@ def test_progress_yaml_boolean_on(value: Any) -> None:
 
 def test_progress_yaml_boolean_off(tmp_path: Path) -> None:
     path = tmp_path / "c.yaml"
-    path.write_text("initial_conditions: {type: gubser}\noutput:\n  progress: off\n")
+    path.write_text("initial_conditions: {type: gubser}\noutput:\n  progress: off\n", encoding="utf-8")
     assert load_config(path).output.progress == "off"
 
 
@@ -242,7 +242,7 @@ def test_exponent_floats_without_dot_are_numbers(tmp_path: Path) -> None:
     path = tmp_path / "c.yaml"
     path.write_text(
         "dimension: 1\ncoordinates: cartesian\n"
-        "initial_conditions: {type: sound_wave, amplitude: 1e-3, spacing: 2E-2}\n"
+        "initial_conditions: {type: sound_wave, amplitude: 1e-3, spacing: 2E-2}\n", encoding="utf-8"
     )
     cfg = load_config(path, ["time.dt=5e-3"])
     assert cfg.initial_conditions.amplitude == 1e-3
@@ -462,14 +462,14 @@ def test_config_is_a_directory(tmp_path: Path) -> None:
 
 def test_invalid_yaml_names_file_and_line(tmp_path: Path) -> None:
     path = tmp_path / "bad.yaml"
-    path.write_text("initial_conditions:\n  type: gubser\n  q: [1, 2\n")
+    path.write_text("initial_conditions:\n  type: gubser\n  q: [1, 2\n", encoding="utf-8")
     msg = error_of(path=path)
     assert msg.startswith(f"relsph: config: {path}: line ")
 
 
 def test_top_level_not_a_mapping(tmp_path: Path) -> None:
     path = tmp_path / "list.yaml"
-    path.write_text("- 1\n- 2\n")
+    path.write_text("- 1\n- 2\n", encoding="utf-8")
     assert error_of(path=path) == f"relsph: config: {path}: the top level must be a mapping of keys, got a list"
 
 
@@ -724,7 +724,7 @@ def test_israel_stewart_and_overrides() -> None:
 
 def test_hydro_yaml_bare_off_and_set(tmp_path: Path) -> None:
     path = tmp_path / "c.yaml"
-    path.write_text("dimension: 1\ninitial_conditions: {type: bjorken}\nhydro:\n  shear: {model: off}\n  bulk: {model: off}\n")
+    path.write_text("dimension: 1\ninitial_conditions: {type: bjorken}\nhydro:\n  shear: {model: off}\n  bulk: {model: off}\n", encoding="utf-8")
     cfg = load_config(path)
     assert (cfg.hydro.shear.model, cfg.hydro.bulk.model) == ("off", "off")
     cfg = load_config(path, ["hydro.shear.model=constant", "hydro.shear.eta_over_s=0.2", "time.relaxation_factor=0.25"])

@@ -54,14 +54,14 @@ def standard_includes(path: Path, seen: set[Path]) -> set[str]:
         return set()
     seen.add(path)
     found: set[str] = set()
-    for name in INCLUDE.findall(path.read_text()):
+    for name in INCLUDE.findall(path.read_text(encoding="utf-8")):
         header = project_header(name, path)
         found |= standard_includes(header, seen) if header is not None else {name}
     return found
 
 
 def missing_includes(path: Path, root: Path = ROOT) -> list[str]:
-    code = re.sub(r"//.*", "", path.read_text())
+    code = re.sub(r"//.*", "", path.read_text(encoding="utf-8"))
     have = standard_includes(path, set())
     return [f"{path.relative_to(root)}: {m.group(0)} without <{headers[0]}>"
             for pattern, headers in DECLARED_IN.items()
@@ -76,6 +76,6 @@ def test_every_cpp_file_includes_what_it_uses() -> None:
 
 def test_the_check_sees_a_missing_include(tmp_path: Path) -> None:
     bad = tmp_path / "bad.cpp"
-    bad.write_text("#include <vector>\nstd::vector<std::uint64_t> v; // std::sort\n")
+    bad.write_text("#include <vector>\nstd::vector<std::uint64_t> v; // std::sort\n", encoding="utf-8")
     assert missing_includes(bad, root=tmp_path) == ["bad.cpp: std::uint64_t without <cstdint>"]
 

@@ -45,7 +45,7 @@ def test_freezeout_imports_and_works_without_the_engine(tmp_path: Path) -> None:
         print("engine-free")
     """)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=HANG_GUARD_S, cwd=tmp_path)
+                          timeout=HANG_GUARD_S, cwd=tmp_path, encoding="utf-8")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["40.8055", "engine-free"]
 
@@ -53,12 +53,12 @@ def test_freezeout_imports_and_works_without_the_engine(tmp_path: Path) -> None:
 def test_version_has_one_source() -> None:
     """The version is written only in pyproject.toml: relsph.__version__ is the installed
     metadata's, else the engine's (compiled from the same pyproject by scikit-build-core)."""
-    text = (ROOT / "pyproject.toml").read_text()
+    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     line = next(ln for ln in text.splitlines() if ln.startswith("version = "))
     version = line.split("=", 1)[1].strip().strip('"')
     assert relsph.__version__ == version
     for path in list((ROOT / "python" / "relsph").rglob("*.py")):
-        assert f'"{version}"' not in path.read_text(), path
+        assert f'"{version}"' not in path.read_text(encoding="utf-8"), path
 
 
 def test_lattice_cache_location(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
@@ -79,8 +79,8 @@ def test_lattice_cache_location(monkeypatch: pytest.MonkeyPatch, tmp_path: Path)
 
 
 def test_pyproject_metadata() -> None:
-    text = (ROOT / "pyproject.toml").read_text()
-    assert (ROOT / "LICENSE").read_text().startswith("MIT License")
+    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    assert (ROOT / "LICENSE").read_text(encoding="utf-8").startswith("MIT License")
     for needle in ("License :: OSI Approved :: MIT License",
                    '"platformdirs>=3"', "[tool.cibuildwheel]", "test-command"):
         assert needle in text, needle

@@ -30,7 +30,7 @@ def test_no_machine_paths_in_sources() -> None:
         for p in sorted((ROOT / top).rglob("*")):
             if p.suffix not in {".py", ".cpp", ".hpp", ".yaml", ".txt", ".sh"} or p.name == Path(__file__).name:
                 continue
-            for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
+            for n, line in enumerate(p.read_text(errors="replace", encoding="utf-8").splitlines(), 1):
                 found += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in machine_paths(line)]
     assert not found, "machine-specific paths:\n" + "\n".join(found)
 
@@ -54,7 +54,7 @@ def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
         "time": {"tau_end": 0.62, "dt": 0.01},
         "output": {"file": "tiny.h5"},
     }
-    (work / "c.yaml").write_text(yaml.safe_dump(config))
+    (work / "c.yaml").write_text(yaml.safe_dump(config), encoding="utf-8")
     env = {k: v for k, v in os.environ.items()
            if k not in {"RELSPH_CACHE_DIR", "XDG_CACHE_HOME", "XDG_CONFIG_HOME", "MPLCONFIGDIR"}}
     # matplotlib's own font cache is matplotlib's business: pointed at the temporary folder.
@@ -62,7 +62,7 @@ def test_cli_needs_no_home_and_writes_only_where_told(tmp_path: Path) -> None:
                MPLCONFIGDIR=str(tmp / "matplotlib"))
     for args in (["check", "c.yaml"], ["run", "c.yaml", "--quiet"], ["plot", "tiny.h5", "--out", "p.png"]):
         proc = subprocess.run([sys.executable, "-m", "relsph", *args], cwd=work, env=env,
-                              capture_output=True, text=True, timeout=HANG_GUARD_S)
+                              capture_output=True, text=True, timeout=HANG_GUARD_S, encoding="utf-8")
         assert proc.returncode == 0, (args, proc.stderr)
     assert not (tmp_path / "no-home").exists()
     assert {p.name for p in work.iterdir()} == {"c.yaml", "tiny.h5", "p.png"}
@@ -88,7 +88,7 @@ def test_subprocess_environments_are_read_at_call_time() -> None:
     for p in sorted((ROOT / "tests").rglob("*.py")):
         if p.name == Path(__file__).name:
             continue
-        for n, line in enumerate(p.read_text().splitlines(), 1):
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
             if ENV_AT_IMPORT.search(line) or LITERAL_ENV.search(line):
                 found.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()}")
     assert not found, "use hydro_run.cli_env() for a subprocess's environment:\n" + "\n".join(found)
@@ -125,7 +125,7 @@ def test_layers_share_scenes_only_through_the_common_modules() -> None:
     layer_of = {p.stem: p.parent.name for layer in LAYERS for p in (ROOT / "tests" / layer).glob("test_*.py")}
     crossing = []
     for p in sorted((ROOT / "tests").rglob("test_*.py")):
-        for n, line in enumerate(p.read_text().splitlines(), 1):
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
             m = re.match(r"\s*(?:from (test_\w+) import|import (test_\w+))", line)
             name = m and (m.group(1) or m.group(2))
             if name and layer_of.get(name) != p.parent.name:
@@ -144,7 +144,7 @@ def test_referenced_test_files_exist() -> None:
         for p in sorted((ROOT / top).rglob("*")):
             if p.suffix not in {".md", ".py", ".hpp", ".cpp", ".yaml", ".txt", ".pyi"} or "results" in p.parts:
                 continue
-            for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1):
+            for n, line in enumerate(p.read_text(errors="replace", encoding="utf-8").splitlines(), 1):
                 missing += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in TEST_FILE_REFERENCE.findall(line)
                             if not (ROOT / m).is_file()]
     assert not missing, "\n".join(missing)

@@ -58,9 +58,9 @@ def _float(text: str) -> float:
 def load_terms(path: Optional[Union[str, Path]] = None) -> list[SusceptibilityTerm]:
     """The 22 terms, in the order of the CSV file."""
     if path is None:
-        text = resources.files("relsph.eos").joinpath("data", CSV_NAME).read_text()
+        text = resources.files("relsph.eos").joinpath("data", CSV_NAME).read_text(encoding="utf-8")
     else:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     rows = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
     terms = []
     for row in csv.DictReader(rows):

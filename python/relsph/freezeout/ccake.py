@@ -360,7 +360,7 @@ def write_ccake(
     p = Path(path).expanduser()
     last_is_code = layout == "current"
     try:
-        with open(p, "w") as f:
+        with open(p, "w", encoding="utf-8") as f:
             if layout != "2025":
                 f.write("# " + " ".join(f"{float(x):.17g}" for x in totals) + "\n")
             for row in arr:
@@ -395,7 +395,7 @@ def read_ccake(
     rows: list[list[float]] = []
     width = None
     totals: np.ndarray | None = None
-    with open(p) as f:
+    with open(p, encoding="utf-8") as f:
         for lineno, line in enumerate(f, start=1):
             if line.lstrip().startswith("#"):
                 if totals is None and not rows:

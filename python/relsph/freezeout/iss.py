@@ -364,7 +364,7 @@ def write_iss(
     template_text = None
     if template is not None:
         try:
-            template_text = Path(template).expanduser().read_text()
+            template_text = Path(template).expanduser().read_text(encoding="utf-8")
         except OSError as exc:
             raise FreezeoutError(f"cannot read iSS parameter template {template}: {exc}") from None
     charged = baryon_density is not None and bool(np.any(np.asarray(baryon_density) != 0.0))
@@ -402,8 +402,8 @@ def write_iss(
         f"relsph_eos_type {eos_type}",
         "EndOfData",
     ]
-    paths["music_input"].write_text("\n".join(music_input) + "\n")
-    paths["parameters"].write_text(_merge_parameters(template_text, values))
+    paths["music_input"].write_text("\n".join(music_input) + "\n", encoding="utf-8")
+    paths["parameters"].write_text(_merge_parameters(template_text, values), encoding="utf-8")
     return paths
 
 
@@ -421,7 +421,7 @@ def _read_key_values(path: Path, sep: str | None) -> dict[str, str]:
     out: dict[str, str] = {}
     if not path.is_file():
         return out
-    for line in path.read_text().splitlines():
+    for line in path.read_text(encoding="utf-8").splitlines():
         body = line.split("#", 1)[0].strip()
         if not body:
             continue

@@ -136,7 +136,7 @@ def write_smash(surface: Surface, directory: str | Path, *, eta_max: float = 0.5
     if sound_speed_squared is None:
         sound_speed_squared = float(np.mean(surface.pressure / surface.energy_density)) if n else 0.0
     ratio = float(np.mean(surface.pressure / surface.energy_density)) if n else 0.0
-    with open(paths["surface"], "w") as f:
+    with open(paths["surface"], "w", encoding="utf-8") as f:
         for row in arr:
             f.write(" ".join(f"{x:.17g}" for x in row) + "\n")
     config = {
@@ -149,7 +149,7 @@ def write_smash(surface: Surface, directory: str | Path, *, eta_max: float = 0.5
         "cs2": f"{float(sound_speed_squared):.10g}",
         "ratio_pressure_energydensity": f"{ratio:.10g}",
     }
-    paths["config"].write_text("".join(f"{k:<30s} {v}\n" for k, v in config.items()))
+    paths["config"].write_text("".join(f"{k:<30s} {v}\n" for k, v in config.items()), encoding="utf-8")
     return paths
 
 
