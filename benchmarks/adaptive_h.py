@@ -27,6 +27,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,7 +50,7 @@ print(json.dumps({
     "elements": int(T.size), "isolated": int(r.isolated), "isolated_fraction": r.isolated / max(T.size, 1),
     "hottest_GeV": float(T.max()), "above_3pct": float(np.mean(T > 1.03 * 0.15)), "regulated": int(r.regulated),
     "energy_work_change": float(total[-1] / total[0] - 1),
-    "energy_work_max": float(np.max(np.abs(total / total[0] - 1))),
+    "energy_work_max": float(np.max(np.abs(total / total[0] - 1))), "knudsen_cuts": int(getattr(r, "knudsen_cuts", 0)),
 }))
 """
 
@@ -106,12 +107,62 @@ def run(cfg: dict, variant: str, out: Path) -> dict:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+#: --knudsen: name -> the hydro options over input/trento_event.yaml's (docs/physics.md §4.7)
+KNUDSEN_VARIANTS: dict[str, dict] = {
+    "defaults (max_knudsen 10, free-streamed start)": {},
+    "max_knudsen null": {"max_knudsen": None},
+    "navier_stokes start": {"initial": "navier_stokes"},
+    "navier_stokes start, max_knudsen null": {"initial": "navier_stokes", "max_knudsen": None},
+}
+
+
+def knudsen(repeat: int, out: Path) -> None:
+    """input/trento_event.yaml at its defaults with and without the Knudsen cut, from its
+    free-streamed start and from the Navier-Stokes start, the variants alternating."""
+    results: dict = {"machine": platform.node(), "cpu": _cpu(), "date": time.strftime("%Y-%m-%d"), "runs": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = realistic_config(Path(tmp))
+        runs: dict[str, list[dict]] = {v: [] for v in KNUDSEN_VARIANTS}
+        for i in range(repeat):
+            for k, (name, hydro) in enumerate(KNUDSEN_VARIANTS.items()):
+                c = json.loads(json.dumps(cfg))
+                c["hydro"].update(hydro)
+                p = subprocess.run([sys.executable, "-c", RUN, json.dumps(c), str(Path(tmp) / f"k{k}_{i}.h5")],
+                                   capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"},
+                                   encoding="utf-8")
+                r = json.loads(p.stdout.strip().splitlines()[-1]) if p.returncode == 0 else {
+                    "status": "failed", "error": (p.stderr.strip().splitlines() or [""])[-1]}
+                print(name, r, flush=True)
+                runs[name].append(r)
+        for name, rs in runs.items():
+            ok = [r for r in rs if r.get("status") == "ok"]
+            results["runs"][name] = {**(ok[0] if ok else rs[0]),
+                                     "cpu_s": statistics.median(r["cpu_s"] for r in ok) if ok else None,
+                                     "cpu_s_runs": [r.get("cpu_s") for r in rs]}
+    out.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--realistic", action="store_true", help="also input/trento_event.yaml")
+    ap.add_argument("--knudsen", action="store_true",
+                    help="only input/trento_event.yaml with and without hydro.max_knudsen (results/knudsen_cut.json)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "adaptive_h.json"))
     args = ap.parse_args()
+    if args.knudsen:
+        knudsen(args.repeat, ROOT / "benchmarks" / "results" / "knudsen_cut.json")
+        return
     results: dict = {"machine": platform.node(), "python": platform.python_version(), "cases": {}}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)

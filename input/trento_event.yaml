@@ -32,7 +32,7 @@ hydro:
   shear:
     model: constant
     eta_over_s: 0.2
-  initial: auto                  # = analytic: pi from free streaming (the Navier-Stokes start fails today)
+  initial: auto                  # = analytic: pi from free streaming (navier_stokes runs too)
 freezeout:
   temperature: 0.15              # GeV
   stop_when_frozen: true

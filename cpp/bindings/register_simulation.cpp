@@ -217,7 +217,8 @@ void register_simulation(py::module_& m) {
       .def_readwrite("shear", &HydroSettings::shear)
       .def_readwrite("bulk", &HydroSettings::bulk)
       .def_readwrite("regulator", &HydroSettings::regulator)
-      .def_readwrite("navier_stokes_bound", &HydroSettings::navier_stokes_bound);
+      .def_readwrite("navier_stokes_bound", &HydroSettings::navier_stokes_bound)
+      .def_readwrite("max_knudsen", &HydroSettings::max_knudsen);
   py::class_<FreezeoutSettings>(m, "FreezeoutSettings", "Engine settings of the freezeout section.")
       .def(py::init<>())
       .def_readwrite("criterion", &FreezeoutSettings::criterion)
@@ -359,6 +360,8 @@ void register_simulation(py::module_& m) {
                              "Neighbour-list builds so far (the Verlet skin decides when).")
       .def_property_readonly("regulated", [](const PySimulation& s) { return s.impl->regulated(); },
                              "Regulator actions so far (particles whose pi or Pi was scaled back).")
+      .def_property_readonly("knudsen_cuts", [](const PySimulation& s) { return s.impl->knudsen_cuts(); },
+                             "Times a particle was made ideal fluid so far (hydro.max_knudsen: Knudsen number above it).")
       .def_property_readonly("threads", [](const PySimulation& s) { return s.impl->threads(); }, "OpenMP threads the loops use.")
       .def_property_readonly("dead", [](const PySimulation& s) { return s.impl->dead(); },
                              "Particles not evolved in the last step (frozen out, no live particle within reach).")

@@ -40,6 +40,7 @@
 #include "features/conservation_table.hpp"
 #include "features/dead_particles.hpp"
 #include "features/freezeout_tracking.hpp"
+#include "features/knudsen_cut.hpp"
 #include "features/regulator.hpp"
 #include "features/source_coupling.hpp"
 
@@ -66,6 +67,7 @@ class Simulation final : public SimulationBase {
   friend class FreezeoutTracking<D, Coords, Viscous, Charged>;
   friend class ConservationTable<D, Coords, Viscous, Charged>;
   friend class SourceCoupling<D, Coords, Viscous, Charged>;
+  friend class KnudsenCut<D, Coords, Viscous, Charged>;
 
  public:
   Simulation(const Settings& settings, EquationOfState eos, std::optional<ChargedEquationOfState> charged_eos,
@@ -223,6 +225,7 @@ class Simulation final : public SimulationBase {
     finished_ = false;
     conservation_table_.on_initialise();
     regulator_.on_initialise();
+    knudsen_cut_.on_initialise();
     dead_particles_.on_initialise();
     refresh(y);
     freezeout_.on_initialise(*this, y);
@@ -234,7 +237,16 @@ class Simulation final : public SimulationBase {
       throw Error("advance: target time " + format_number(tau_target) + " fm/c is before the current time " +
                   format_number(tau_));
     long taken = 0;
-    auto rhs = [this](double t, const double* y, double* dydt) { evaluate(t, y, dydt); };
+    // The first stage: the particles beyond hydro.max_knudsen are made ideal at the state
+    // just evaluated, which is then evaluated again (features/knudsen_cut.hpp).
+    bool first_stage = true;
+    auto rhs = [this, &first_stage](double t, double* y, double* dydt) {
+      evaluate(t, y, dydt);
+      if (first_stage) {
+        first_stage = false;
+        if (knudsen_cut_.on_first_stage(*this, y, t)) evaluate(t, y, dydt);
+      }
+    };
     while (tau_ < tau_target && taken < max_steps && !finished_) {
       const double remaining = tau_target - tau_;
       bool lands = false;
@@ -293,6 +305,7 @@ class Simulation final : public SimulationBase {
         if (source_coupling_.active()) source_coupling_.set().set_step_length(dt);
         return dt;
       };
+      first_stage = true;
       const double dt = integrator_.step(tau_, particles_.state, rhs, chosen_dt);
       // A ladder rung that failed after the first stage: redo the step from its start with
       // those particles moved down there, so that each particle's step runs on one rung (a
@@ -308,6 +321,7 @@ class Simulation final : public SimulationBase {
         eos_rung_entropy_ = eos_first_entropy_;
         eos_pass_ = 0;
         eos_late_ = false;
+        first_stage = true;
         integrator_.step(tau_, particles_.state, rhs, [&](double) {
           if (source_coupling_.active()) source_coupling_.set().set_step_length(dt);
           return dt;
@@ -352,6 +366,7 @@ class Simulation final : public SimulationBase {
   int dimension() const override { return D; }
   int threads() const override { return omp_get_max_threads(); }
   long regulated() const override { return regulator_.count(); }
+  long knudsen_cuts() const override { return knudsen_cut_.cuts(); }
   long dead() const override { return static_cast<long>(dead_particles_.count()); }
   long revivals() const override { return dead_particles_.revivals(); }
   long frozen() const override { return static_cast<long>(freezeout_.frozen_count()); }
@@ -1371,8 +1386,7 @@ class Simulation final : public SimulationBase {
     const double t2 = omp_get_wtime();
     thermo_pass(y, tau);
     if (shock_on_) shock_switch_pass(tau);
-    if constexpr (!Viscous)  // viscous runs: not yet (docs/physics.md §5.1)
-      if (adaptive_) grad_h_pass(y);
+    if (adaptive_) grad_h_pass(y);
     const double t3 = omp_get_wtime();
     // The force pass writes (div of the momentum flux)/sigma* into the velocity rates of dydt,
     // which the update pass then reads and overwrites particle by particle (no extra array).
@@ -1873,6 +1887,13 @@ class Simulation final : public SimulationBase {
     positions_of(y, pos);
     const double* nu = particles_.weight.data();
     const double* q = particles_.pressure_over_sigma_star2.data();
+    if constexpr (Viscous) {  // the isotropic part of the momentum flux: (P + Pi)/sigma*^2
+      grad_h_base_.resize(n);
+      const double* Pi = L.bulk(y);
+      for (Index a = 0; a < n; ++a)
+        grad_h_base_[a] = (particles_.pressure[a] + Pi[a]) / (particles_.sigma_star[a] * particles_.sigma_star[a]);
+      q = grad_h_base_.data();
+    }
     const double* rate = smoothing_rate_.data();
     const std::uint8_t* skip = dead_particles_.rows_to_skip(*this);
     grad_h_q_.resize(n);
@@ -1884,6 +1905,8 @@ class Simulation final : public SimulationBase {
       const double kappa = rate[a] == 0.0 ? 0.0 : -smoothing_slope(sy[a]) * sy[a] / (D * particles_.sigma_star[a]);
       const double dq = (skip && skip[a]) ? 0.0 : kappa * (q[a] * self + grad_h_q_[a]);
       grad_h_q_[a] = q[a] + dq;  // what the pressure force reads
+      if constexpr (Viscous)  // the stress divergence reads it on the diagonal of its flux
+        for (int j = 0; j < D; ++j) particles_.momentum_flux[(j * D + j) * n + a] += dq;
     }
   }
 
@@ -2088,8 +2111,8 @@ class Simulation final : public SimulationBase {
     p.source_dS = 0.0;
     for (int X = 0; X < 3; ++X) p.source_dN[X] = 0.0;
     p.tc = coefficients(a);
-    p.shear = shear_on_;
-    p.bulk = bulk_on_;
+    p.shear = shear_on_ && !knudsen_cut_.is_ideal(a);  // an ideal particle has no stress to evolve
+    p.bulk = bulk_on_ && !knudsen_cut_.is_ideal(a);
     p.vorticity = shear_on_ && transport_.vorticity;
     return p;
   }
@@ -2269,6 +2292,8 @@ class Simulation final : public SimulationBase {
     add("knudsen_bulk", kn_bulk);
     add("expansion_rate", theta);
     add("causality", causal);
+    std::vector<double> ideal = knudsen_cut_.flags(n);
+    add("knudsen_ideal", ideal);
   }
 
  public:
@@ -2298,11 +2323,14 @@ class Simulation final : public SimulationBase {
       if (dead_particles_.is_dead(a)) continue;  // not evolved as fluid this step: nothing of it to resolve
       smax = std::max(smax, signal_speed_of(y, L, a));
       if (adaptive) smin = std::min(smin, smoothing_[a]);
+      // Particles evolved as ideal fluid (hydro.max_knudsen) have no relaxation to resolve.
       if constexpr (Viscous) {
-        if (shear) relax = std::min(relax, P.tau_pi[a]);
-        if (bulk) relax = std::min(relax, P.tau_Pi[a]);
+        if (!knudsen_cut_.is_ideal(a)) {
+          if (shear) relax = std::min(relax, P.tau_pi[a]);
+          if (bulk) relax = std::min(relax, P.tau_Pi[a]);
+          strain = std::max(strain, deformation_rate_of(a, acceleration));
+        }
       }
-      if constexpr (Viscous) strain = std::max(strain, deformation_rate_of(a, acceleration));
     }
     if constexpr (Charged)
       if (diffusion_)
@@ -2364,6 +2392,8 @@ class Simulation final : public SimulationBase {
     for (Index a = 0; a < n; ++a) {
       if (dead_particles_.is_dead(a)) continue;
       if (lim.signal_particle < 0 && signal_speed_of(y, L, a) == lim.signal_speed) lim.signal_particle = user_index(a);
+      if constexpr (Viscous)
+        if (knudsen_cut_.is_ideal(a)) continue;  // left out of those limits (limit_values)
       if constexpr (Viscous) {
         if (lim.relaxation_particle < 0 && ((shear_on_ && particles_.tau_pi[a] == lim.relaxation_time) ||
                                             (bulk_on_ && particles_.tau_Pi[a] == lim.relaxation_time)))
@@ -2590,7 +2620,7 @@ class Simulation final : public SimulationBase {
     source_coupling_.serialize(a);
     a.io(correction_ugrad_), a.io(deconvolution_), a.io(correction_usable_);
     a.io(finished_), a.io(refreshed_steps_), a.io(refreshed_tau_);
-    regulator_.serialize(a), dead_particles_.serialize(a), freezeout_.serialize(a), conservation_table_.serialize(a);
+    regulator_.serialize(a), knudsen_cut_.serialize(a), dead_particles_.serialize(a), freezeout_.serialize(a), conservation_table_.serialize(a);
     a.io(shock_);
     // Charged EoS: the previous s (warm start), the ladder's per-particle rung-change counts and
     // entropy, and its pending moves (the rung itself is particles_.eos_rung). The step-redo
@@ -2620,6 +2650,7 @@ class Simulation final : public SimulationBase {
   DeadParticles<D, Coords, Viscous, Charged> dead_particles_;  ///< freezeout.skip_dead
   FreezeoutTracking<D, Coords, Viscous, Charged> freezeout_;  ///< freeze-out surface (freezeout.*)
   Regulator<D, Coords, Viscous, Charged> regulator_;  ///< hydro.regulator
+  KnudsenCut<D, Coords, Viscous, Charged> knudsen_cut_;  ///< hydro.max_knudsen
   ConservationTable<D, Coords, Viscous, Charged> conservation_table_;  ///< runs with sources: the per-step totals
   SourceCoupling<D, Coords, Viscous, Charged> source_coupling_;  ///< source terms (sources.*), if any
   DiffusionTransport diffusion_transport_;
@@ -2645,6 +2676,7 @@ class Simulation final : public SimulationBase {
   std::vector<double> smoothing_;     ///< sph.adaptive_h: s_a of the state last evaluated, within the bounds
   std::vector<double> smoothing_rate_;  ///< sph.adaptive_h: d s_a/dtau of the last density pass
   std::vector<double> smoothing_sum_;   ///< sph.adaptive_h: scratch of smoothing_change
+  std::vector<double> grad_h_base_;     ///< sph.adaptive_h, viscous: (P + Pi)/sigma*^2 (grad_h_pass)
   std::vector<double> grad_h_q_;        ///< sph.adaptive_h, ideal: P/sigma*^2 + its grad-h term dq_a, the pressure force's q (grad_h_pass)
   int axes_[D];
   double timings_[5] = {0, 0, 0, 0, 0};  ///< wall seconds: neighbours, density, EoS, gradients, update

@@ -679,6 +679,12 @@ class HydroSettings:
     def charges(self, arg0: collections.abc.Sequence[str]) -> None:
         ...
     @property
+    def max_knudsen(self) -> float:
+        ...
+    @max_knudsen.setter
+    def max_knudsen(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def navier_stokes_bound(self) -> float:
         ...
     @navier_stokes_bound.setter
@@ -839,6 +845,11 @@ class Simulation:
     def isolated(self) -> int:
         """
         Particles frozen out above the threshold because isolated from the live fluid (the other unfrozen particles weighed less in their kernel than they do).
+        """
+    @property
+    def knudsen_cuts(self) -> int:
+        """
+        Times a particle was made ideal fluid so far (hydro.max_knudsen: Knudsen number above it).
         """
     @property
     def last_dt(self) -> float:

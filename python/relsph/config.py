@@ -817,6 +817,12 @@ class HydroConfig(_Section):
         description="navier_stokes start: pi and Pi scaled down where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P "
         "exceeds this bound; 0 = unbounded",
     )
+    max_knudsen: Optional[float] = Field(
+        30.0,
+        gt=0,
+        description="particles with max(tau_pi, tau_Pi) x deformation rate above this are evolved as ideal fluid "
+        "at their T^{tau mu}, until it falls below half of it; null = off",
+    )
     regulator: RegulatorConfig = Field(default_factory=RegulatorConfig)
 
     @field_validator("charges")

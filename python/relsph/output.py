@@ -169,6 +169,12 @@ SNAPSHOT_DATASETS: dict[str, Entry] = {
     "inverse_reynolds_bulk": Entry("N", "1", "bulk inverse Reynolds number \\|Pi\\|/P"),
     "knudsen_shear": Entry("N", "1", "shear Knudsen number tau_pi sqrt(sigma:sigma)"),
     "knudsen_bulk": Entry("N", "1", "bulk Knudsen number tau_Pi \\|theta\\|"),
+    "knudsen_ideal": Entry(
+        "N",
+        "1",
+        "1 where the particle was evolved as ideal fluid in the last step (hydro.max_knudsen: its "
+        "Knudsen number max(tau_pi, tau_Pi) x deformation rate above it; docs/physics.md §4.7), else 0",
+    ),
     "causality": Entry(
         "N",
         "1",
@@ -368,6 +374,11 @@ RUN_ATTRIBUTES: dict[str, Entry] = {
         "int",
         "",
         "number of regulator actions on pi / Pi over the run (hydro.regulator; 0 when off)",
+    ),
+    "knudsen_cuts": Entry(
+        "int",
+        "",
+        "viscous runs: times a particle was made ideal fluid over the run (hydro.max_knudsen; docs/physics.md §4.7)",
     ),
     "status": Entry(
         "str",

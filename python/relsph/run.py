@@ -56,6 +56,7 @@ VISCOUS_DATASETS = (
     "knudsen_bulk",
     "causality",
     "expansion_rate",
+    "knudsen_ideal",
 )
 #: Rungs of the EoS fallback ladder, in the engine's order (snapshot field eos_rung).
 EOS_RUNGS = ("lattice", "tanh_conformal", "conformal", "conformal_diagonal")
@@ -104,6 +105,8 @@ class RunResult:
     viscous_initialisation: str = "none"
     #: regulator actions over the run (``sim.regulated``)
     regulated: int = 0
+    #: times a particle was made ideal fluid (hydro.max_knudsen; ``sim.knudsen_cuts``)
+    knudsen_cuts: int = 0
     #: causality classes of the last snapshot: {"causal": n0, "undetermined": n1, "acausal": n2}
     causality: dict[str, int] = field(default_factory=dict)
     #: largest value over all snapshots, per quantity: inverse_reynolds_shear, ..., knudsen_bulk
@@ -747,6 +750,7 @@ def _run_locked(
             cpu_seconds=float(cpu),
             threads=int(threads),
             regulated=int(getattr(sim, "regulated", 0)),
+            knudsen_cuts=int(getattr(sim, "knudsen_cuts", 0)),
             status=status,
             warnings="\n".join(warnings),
         )
@@ -951,6 +955,7 @@ def _run_locked(
         bulk=bool(cfg.hydro.bulk.on),
         viscous_initialisation=cfg.viscous_initialisation(),
         regulated=int(getattr(sim, "regulated", 0)),
+        knudsen_cuts=int(getattr(sim, "knudsen_cuts", 0)),
         causality=causality,
         maxima=maxima,
         charges=list(cfg.hydro.charges),
@@ -1188,6 +1193,7 @@ def format_summary(result: RunResult) -> str:
             f"    max Knudsen                  {both('knudsen')}",
             f"    causality (last snapshot)    {counts}",
             f"    regulator actions            {result.regulated}",
+            f"    made ideal (Knudsen)         {result.knudsen_cuts}",
         ]
         lines += _viscous_notes(result)
     if result.frozen or result.frozen_out:

@@ -162,6 +162,8 @@ ENGINE_FIELDS: tuple[EngineField, ...] = (
                 "bound on |Pi|/P; 0 = off", null=0.0),
     EngineField("hydro.navier_stokes_bound", "hydro.navier_stokes_bound", "",
                 "navier_stokes start: bound on (|Pi| + sqrt(2/3) sqrt(pi:pi))/P; 0 = unbounded"),
+    EngineField("hydro.max_knudsen", "hydro.max_knudsen", "",
+                "Knudsen number above which a particle is evolved as ideal fluid; 0 = off", null=0.0),
     EngineField("freezeout.criterion", None, "",
                 "off, temperature or energy_density: which of freezeout.temperature / energy_density is set",
                 derive=_freezeout_criterion),

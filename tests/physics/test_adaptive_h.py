@@ -190,16 +190,20 @@ def test_growth_start_keeps_the_smooth_flow_errors(tmp_path: Path) -> None:
         assert late["T"] == pytest.approx((1.053 if viscous else 1.092) * fixed["T"], rel=0.02)
 
 
-def test_ideal_adaptive_h_conserves_energy_semi_discretely(tmp_path: Path) -> None:
-    """The grad-h term of the ideal pressure force (grad_h_pass, docs/physics.md §5.1) makes the
-    semi-discrete equations conserve energy with adaptive h: at a fixed rk4 step the drift is the
-    time integration's alone, falling with dt. The expanding 2D blob (growth_start 1: h follows
-    from the start) to tau = 2: measured 5.98e-9 at dt 0.01, 1.49e-9 at 0.005 (without the term
-    6.12e-4 at both: the work of the changing kernel); momentum 1e-16. Viscous runs keep
-    1.3e-4 (docs/physics.md §5.1)."""
+@pytest.mark.parametrize("viscous", [False, True], ids=["ideal", "viscous"])
+def test_adaptive_h_conserves_energy_semi_discretely(tmp_path: Path, viscous: bool) -> None:
+    """The grad-h term of the pressure force and of the stress divergence (grad_h_pass,
+    docs/physics.md §5.1) makes the semi-discrete equations conserve energy with adaptive h: at a
+    fixed rk4 step the drift is the time integration's alone, falling with dt. The expanding 2D
+    blob (growth_start 1: h follows from the start) to tau = 2: ideal, measured 5.98e-9 at dt
+    0.01, 1.49e-9 at 0.005 (without the term 6.12e-4 at both: the work of the changing kernel);
+    viscous (eta/s = 0.2, with the Knudsen cut of §4.7 at its default) 5.99e-9 and 1.49e-9 (without the
+    term 1.3e-4); momentum 1e-16."""
     drifts = []
     for dt in (0.01, 0.005):
         cfg = blob(True)
+        if viscous:
+            cfg["hydro"] = {"shear": {"model": "constant", "eta_over_s": 0.2}}
         cfg["time"].update(dt=dt, integrator="rk4", tau_end=2.0)
         cfg["output"]["times"] = [2.0]
         run = run_config(cfg, tmp_path / f"blob_{dt}.h5")

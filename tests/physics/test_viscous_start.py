@@ -121,25 +121,67 @@ def test_milne_3d_white_noise_runs_from_the_default_start(tmp_path: Path, run_hy
 
 
 @pytest.mark.parametrize(
-    "dimension, power, message",
+    "dimension, power, ideal, message",
     [
-        (2, 4.0, r"adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00001 fm/c, set by the deformation limit"),
-        (3, 2.0, r"non-positive entropy of particle 838 at tau = 1\.00106 fm/c after step 1 "),
+        (2, 4.0, 180, r"adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00001 fm/c, set by the deformation limit"),
+        (3, 2.0, 196, r"non-positive entropy of particle 838 at tau = 1\.00106 fm/c after step 1 "),
     ],
 )
-def test_near_vacuum_noise_does_not_run_viscous_today(tmp_path: Path, dimension: int, power: float, message: str) -> None:
+def test_near_vacuum_noise_runs_viscous_with_the_knudsen_cut(
+    tmp_path: Path, run_hydro: Any, dimension: int, power: float, ideal: int, message: str
+) -> None:
     """Noise with near-vacuum cells (e = 5 U^4 in (2+1)D: a quarter below 5e-3 of the peak; 5 U^2 in
-    (3+1)D) does not run viscous from any start today, the bounded one included (nor from pi = 0:
-    the step collapses too): a light particle between heavy ones is accelerated by their pressure
-    at ~1e8/fm (deformation rates 2e8 - 4e9 1/fm), where the Knudsen numbers are ~1e7. The ideal
-    runs go through (tests/physics/test_stress.py). What it would take: the viscous stresses of such
-    particles switched off (Knudsen far beyond the gradient expansion) and the particles left out
-    of the deformation limit. One line names the particle and time."""
+    (3+1)D), tau 1 -> 1.3, from the default start: a light particle between heavy ones is
+    accelerated by their pressure at ~1e8/fm, its Knudsen number reaches ~1e7, and the particles
+    beyond hydro.max_knudsen = 10 are evolved as ideal fluid (docs/physics.md §4.7). Measured
+    (adaptive h): (2+1)D 7 steps, 180 of 441 particles ideal at the end, energy + work 3.1e-3 (a fixed
+    h: 5.9e-4; the ideal run of the same state: 4.0e-4 in 4 steps, 8.7e-4 with a fixed h -- the
+    adaptive RK2 step's error on these accelerations, and with adaptive h the grad-h term viscous
+    runs lack); (3+1)D 6 steps, 196 of 1331 ideal, 8.4e-5. Without the cut (max_knudsen null) they
+    fail as before: the step collapses, or the entropy turns negative within the first step."""
     n = 21 if dimension == 2 else 11
     noise = white_noise(tmp_path, 1 if dimension == 2 else 3, power, dimension=dimension, n=n)
+    run = run_hydro(grid_run(noise, 1.3, dict(V), dimension=dimension), "noise")
+    assert run.result.status == "ok"
+    flags = run.snapshots[-1][1]["knudsen_ideal"]
+    assert int(flags.sum()) == pytest.approx(ideal, abs=ideal // 10) and run.result.knudsen_cuts >= int(flags.sum())
+    assert run.energy_drift() < (5e-3 if dimension == 2 else 5e-4) and run.momentum_drift() < 2e-4
+    ideal_particles = flags == 1
+    assert np.all(run.snapshots[-1][1]["shear_stress"][ideal_particles] == 0.0)
     with pytest.raises(RunError) as err:
-        run_config(grid_run(noise, 1.3, dict(V), dimension=dimension), tmp_path / "noise.h5")
+        run_config(grid_run(noise, 1.3, {**V, "max_knudsen": None}, dimension=dimension), tmp_path / "no_cut.h5")
     assert re.search(message, str(err.value)), str(err.value)
+
+
+@pytest.mark.parametrize("eos, bound", [("conformal", 1e-14), ("lattice", 1e-12)])
+def test_knudsen_cut_keeps_energy_and_momentum(tmp_path: Path, eos: str, bound: float) -> None:
+    """The cut at fixed T^{tau mu} (docs/physics.md §4.7): white noise (e = 5 U, 441 particles) with
+    random velocities |u^i| <= 0.25 and the Navier-Stokes start (sqrt(pi:pi)/P up to 0.61), every
+    particle cut (max_knudsen 1e-3), one step of 1e-6 fm/c: pi = 0 after it, u changed by up to
+    3.4e-2 (2.1e-2 lattice; the step alone changes it by 2.4e-5), and energy + work and momentum
+    kept as by the step without the cut (measured dE/E 1.3e-15 conformal, 2.2e-13 lattice: its
+    inversion tolerance; without the cut 1.3e-15 and -1.2e-13)."""
+    cfg = grid_run(white_noise(tmp_path, 1, 1.0), 1.3, {**V, "max_knudsen": 1e-3}, time={"tau_end": 1.3, "dt": 1e-6},
+                   eos={"type": eos}, sph={"adaptive_h": {"enabled": False}})
+    from relsph.config import config_from_dict
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+
+    c = config_from_dict(cfg)
+    state = build_initial_conditions(c)
+    sim = make_engine(c)
+    u = 0.5 * (np.random.default_rng(3).random(state.u.shape) - 0.5)
+    sim.initialise(state.position, u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
+    before, start = sim.conservation(), sim.snapshot()
+    sim.advance(1.0 + 1e-6, 1)
+    after, end = sim.conservation(), sim.snapshot()
+    assert sim.knudsen_cuts == 441 and np.all(end["knudsen_ideal"] == 1)
+    assert start["inverse_reynolds_shear"].max() == pytest.approx(0.612, abs=1e-3)
+    assert np.all(end["shear_stress"] == 0.0)
+    assert np.abs(end["u"] - start["u"]).max() > 1e-2
+    energy = [t["energy"] + t["longitudinal_work"] for t in (before, after)]
+    assert abs(energy[1] / energy[0] - 1) < bound
+    assert np.linalg.norm(np.asarray(after["momentum"]) - np.asarray(before["momentum"])) / energy[0] < 1e-14
 
 
 @pytest.mark.parametrize("eta_over_s", [1.0, 5.0])

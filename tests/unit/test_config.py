@@ -534,7 +534,7 @@ def test_resolved_yaml_round_trips(path: Path, tmp_path: Path) -> None:
     # every key is written out, derived values as numbers
     assert set(data) == set(RunConfig.model_fields)
     assert set(data["time"]) == {"tau_end", "dt", "cfl", "dt_max", "integrator", "relaxation_factor", "deformation_factor"}
-    assert set(data["hydro"]) == {"charges", "diffusion", "shear", "bulk", "initial", "navier_stokes_bound", "regulator"}
+    assert set(data["hydro"]) == {"charges", "diffusion", "shear", "bulk", "initial", "navier_stokes_bound", "max_knudsen", "regulator"}
     # the second-order coefficients are written out as numbers
     assert all(v is not None for v in data["hydro"]["shear"]["coefficients"].values())
     assert all(v is not None for v in data["hydro"]["bulk"]["coefficients"].values())

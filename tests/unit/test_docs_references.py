@@ -89,7 +89,7 @@ def test_physics_md_has_its_numbered_sections() -> None:
 def test_no_external_or_issue_references(pattern: re.Pattern[str]) -> None:
     offenders = []
     for path in scanned_files():
-        text = read_text(path, encoding="utf-8")
+        text = read_text(path)
         if text is None:
             continue
         offenders += [f"{path.relative_to(ROOT)}:{line}" for line in bad_lines(text, pattern)]
@@ -101,7 +101,7 @@ def test_every_physics_citation_names_an_existing_section() -> None:
     sections = physics_sections(physics_text)
     missing = []
     for path in scanned_files():
-        text = read_text(path, encoding="utf-8")
+        text = read_text(path)
         if text is None:
             continue
         missing += [f"{path.relative_to(ROOT)}: §{n}" for n in cited_sections(text) if n not in sections]

@@ -33,7 +33,8 @@ def unnamed_encodings(path: Path, root: Path = ROOT) -> list[str]:
         func = node.func
         name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
         text_subprocess = name in ("run", "Popen", "check_output") and any(k.arg == "text" for k in node.keywords)
-        if name in ("read_text", "write_text") or text_subprocess or (name == "open" and _opens_text(node)):
+        path_text = name in ("read_text", "write_text") and isinstance(func, ast.Attribute)  # not a local function
+        if path_text or text_subprocess or (name == "open" and _opens_text(node)):
             found.append(f"{path.relative_to(root)}:{node.lineno}: {name}")
     return found
 
@@ -48,7 +49,7 @@ def test_the_check_sees_a_missing_encoding(tmp_path: Path) -> None:
     bad = tmp_path / "bad.py"
     bad.write_text(
         "open(p)\nopen(p, 'rb')\nPath(p).read_text()\nPath(p).write_text(s, encoding='utf-8')\n"
-        "subprocess.run(c, text=True)\nh5py.File(p)\nos.open(p, 0)\nwith open(p, mode='w') as f: pass\n",
+        "subprocess.run(c, text=True)\nh5py.File(p)\nos.open(p, 0)\nwith open(p, mode='w') as f: pass\nread_text(p)\n",
         encoding="utf-8",
     )
     assert unnamed_encodings(bad, root=tmp_path) == ["bad.py:1: open", "bad.py:3: read_text", "bad.py:5: run", "bad.py:8: open"]

@@ -120,6 +120,10 @@ struct HydroSettings {
   /// where (|Pi| + sqrt(2/3) sqrt(pi:pi))/P exceeds this bound, i.e. where a principal pressure
   /// would fall below (1 - bound) P; 0 = unbounded.
   double navier_stokes_bound = 0.5;
+  /// Particles whose relaxation time exceeds this many deformation times (Knudsen number
+  /// max(tau_pi, tau_Pi) x deformation rate) are evolved as ideal fluid, at their T^{tau mu},
+  /// until it falls below half of it (features/knudsen_cut.hpp); 0 = off.
+  double max_knudsen = 30.0;
 };
 
 struct FreezeoutSettings {

@@ -111,6 +111,8 @@ class SimulationBase {
   virtual std::vector<NamedField> freezeout_surface() const = 0;
   /// Regulator actions so far (particles whose pi or Pi was scaled back).
   virtual long regulated() const = 0;
+  /// Times a particle was made ideal fluid so far (hydro.max_knudsen, docs/physics.md §4.7).
+  virtual long knudsen_cuts() const = 0;
   /// Particles not evolved in the last step (freeze-out with skip_dead).
   virtual long dead() const = 0;
   /// Times so far a dead particle came back to life (a live one came within reach).
