@@ -32,6 +32,11 @@
 #include "relsph/kernel.hpp"
 #include "relsph/neighbours.hpp"
 #include "relsph/pair_loop.hpp"
+#include "relsph/pair_terms/density_terms.hpp"
+#include "relsph/pair_terms/difference_gradient.hpp"
+#include "relsph/pair_terms/diffusion_flux.hpp"
+#include "relsph/pair_terms/pressure_force.hpp"
+#include "relsph/pair_terms/stress_divergence.hpp"
 #include "relsph/transport.hpp"
 #include "relsph/state_archive.hpp"
 #include "relsph/units.hpp"
@@ -939,42 +944,32 @@ class Simulation final : public SimulationBase {
             // they would turn round-off motions of the particles into 1e-8 jumps of the forces,
             // which break the symmetries of symmetric flows.)
             if (W == 0.0) continue;
-            double dx[D], grad[D];
+            double dx[D], grad[D], vb[D];
             block.gradient(t, dx, grad);
-            // grad_b W_ba = -grad: (v_b - v_a).grad_b W_ba = (v_a - v_b).grad
+            for (int k = 0; k < D; ++k) vb[k] = vel[k * n + b];
             const double nub = nu[b];
-            sum += nub * W;
-            as[b] += nua * W;
+            const pair_terms::DensityPair dp = pair_terms::density_pair<D>(W, grad, nua, nub, va, vb);
+            sum += dp.sigma_a;
+            as[b] += dp.sigma_b;
             if (live) {
-              if (!frz[b]) lsum += nub * W;
-              if (!frz[a]) acc[lf][b] += nua * W;
+              if (!frz[b]) lsum += dp.sigma_a;
+              if (!frz[a]) acc[lf][b] += dp.sigma_b;
             }
-            double vg = 0.0;
-            for (int k = 0; k < D; ++k) vg += (va[k] - vel[k * n + b]) * grad[k];
-            dsum += nub * vg;
-            ads[b] += nua * vg;
+            dsum += dp.rate_a;
+            ads[b] += dp.rate_b;
             if constexpr (Viscous) {
+              double row_b[D];  // b's term of each pair function, added to its sums
               for (int i = 0; i < D; ++i) {
-                const double dui = uh[i][b] / gamma[b] - va_hat[i];
-                const double d = nub * dui, e = nua * dui;
-                for (int j = 0; j < D; ++j) {
-                  du[i][j] += d * grad[j];
-                  acc[2 + i * D + j][b] += e * grad[j];
-                }
+                pair_terms::difference_gradient_pair<D>(uh[i][b] / gamma[b] - va_hat[i], grad, nua, nub, du[i], row_b);
+                for (int j = 0; j < D; ++j) acc[2 + i * D + j][b] += row_b[j];
               }
-              if (correct) {
-                // (x_a - x_b) grad_b W_ba = (x_b - x_a) grad: the same form for both rows
+              if (correct)
                 for (int i = 0; i < D; ++i) {
-                  const double d = -nub * dx[i], e = -nua * dx[i];
-                  const double dui = uh[i][b] - ua[i], f = nub * dui, g = nua * dui;
-                  for (int j = 0; j < D; ++j) {
-                    dl[i][j] += d * grad[j];
-                    acc[2 + D * D + i * D + j][b] += e * grad[j];
-                    da[i][j] += f * grad[j];
-                    acc[2 + 2 * D * D + i * D + j][b] += g * grad[j];
-                  }
+                  pair_terms::difference_gradient_pair<D>(-dx[i], grad, nua, nub, dl[i], row_b);  // x_b - x_a
+                  for (int j = 0; j < D; ++j) acc[2 + D * D + i * D + j][b] += row_b[j];
+                  pair_terms::difference_gradient_pair<D>(uh[i][b] - ua[i], grad, nua, nub, da[i], row_b);
+                  for (int j = 0; j < D; ++j) acc[2 + 2 * D * D + i * D + j][b] += row_b[j];
                 }
-              }
             }
           }
         }
@@ -1488,11 +1483,9 @@ class Simulation final : public SimulationBase {
             pair_gradient(a, b, dx, grad);
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
-              const double d = mu[X * n + b] / T[b] - alpha_a[X];
-              for (int k = 0; k < D; ++k) {
-                sum[X][k] += nu[b] * d * grad[k];
-                acc[X * D + k][b] += nu[a] * d * grad[k];
-              }
+              double row_b[D];
+              pair_terms::difference_gradient_pair<D>(mu[X * n + b] / T[b] - alpha_a[X], grad, nu[a], nu[b], sum[X], row_b);
+              for (int k = 0; k < D; ++k) acc[X * D + k][b] += row_b[k];
             }
           }
           for (int X = 0; X < 3; ++X)
@@ -1530,10 +1523,11 @@ class Simulation final : public SimulationBase {
             if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
             for (int X = 0; X < 3; ++X) {
               if (!charge_on_[X]) continue;
-              double f = 0.0;
-              for (int k = 0; k < D; ++k) f += (qa[X][k] + rel[static_cast<std::size_t>(X * D + k) * n + b]) * grad[k];
-              sum[X] += nu[b] * f;
-              acc[X][b] -= nu[a] * f;
+              double qb[D];
+              for (int k = 0; k < D; ++k) qb[k] = rel[static_cast<std::size_t>(X * D + k) * n + b];
+              const pair_terms::DiffusionPair fp = pair_terms::diffusion_flux_pair<D>(qa[X], qb, grad, nu[a], nu[b]);
+              sum[X] += fp.to_a;
+              acc[X][b] += fp.to_b;
             }
           }
           for (int X = 0; X < 3; ++X) acc[X][a] += sum[X];
@@ -1929,11 +1923,9 @@ class Simulation final : public SimulationBase {
             for (int k = 0; k < D; ++k) gt[k] = k == kEta ? grad[k] * inv_tau : grad[k];
             qq += shock_pair(sp, a, b, dx, gt, tau, nua, nu[b], acc, heat, row_signal);
           }
-          const double c = nu[b] * qq, cb = nua * qq;
-          for (int k = 0; k < D; ++k) {
-            sum[k] += c * grad[k];
-            acc[k][b] -= cb * grad[k];
-          }
+          double grad_b[D];
+          pair_terms::pressure_gradient_pair<D>(qq, grad, nua, nu[b], sum, grad_b);
+          for (int k = 0; k < D; ++k) acc[k][b] += grad_b[k];
         }
         for (int k = 0; k < D; ++k) acc[k][a] += sum[k];
         if (shock) {
@@ -1982,18 +1974,14 @@ class Simulation final : public SimulationBase {
             double dx[D], grad[D];
             block.gradient(t, dx, grad);
             if constexpr (kEta >= 0) grad[kEta] *= inv_tau;
-            double f[D] = {};  // sum_j (Z_a + Z_b)^{ji} grad_j
-            for (int j = 0; j < D; ++j)
-              for (int i = 0; i < D; ++i) f[i] += grad[j] * (Za[j * D + i] + Z[(j * D + i) * n + b]);
+            double Zb[D * D], f[D], row_b[D];
+            for (int m = 0; m < D * D; ++m) Zb[m] = Z[m * n + b];
+            pair_terms::stress_pair_flux<D>(Za, Zb, grad, f);  // sum_j (Z_a + Z_b)^{ji} grad_j
             const double nub = nu[b];
-            if (shock && sp.alpha[a] + sp.alpha[b] > 0.0) {  // the pair viscosity: an isotropic pair pressure
-              const double Pi = shock_pair(sp, a, b, dx, grad, tau, nua, nub, acc, heat, row_signal);
-              for (int i = 0; i < D; ++i) f[i] += Pi * grad[i];
-            }
-            for (int i = 0; i < D; ++i) {
-              sum[i] += nub * f[i];
-              acc[i][b] -= nua * f[i];
-            }
+            if (shock && sp.alpha[a] + sp.alpha[b] > 0.0)  // the pair viscosity: an isotropic pair pressure
+              pair_terms::add_pair_pressure<D>(shock_pair(sp, a, b, dx, grad, tau, nua, nub, acc, heat, row_signal), grad, f);
+            pair_terms::stress_divergence_pair<D>(f, nua, nub, sum, row_b);
+            for (int i = 0; i < D; ++i) acc[i][b] += row_b[i];
           }
         }
         for (int k = 0; k < D; ++k) acc[k][a] += sum[k];

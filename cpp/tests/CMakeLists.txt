@@ -35,3 +35,4 @@ endfunction()
 
 relsph_unit_test(test_sources ${RELSPH_CPP}/src/sources.cpp)
 relsph_unit_test(test_pair_loop)
+relsph_unit_test(test_pair_terms)

@@ -51,7 +51,12 @@ def test_cpp_unit(cpp_build: tuple[str, str, Path], name: str, variant: str) -> 
     directions, slab factor, switches, deposit windows, validation messages, medium_entropy (local reads
     a bump at the jet, undisturbed the medium ahead to 1e-3), the cap that spends a jet at exactly 0.
     test_pair_loop: the chunked pair sums equal a brute-force pair sum (1e-13) and are the same bits
-    for 1, 2, 3, 4 and 7 threads, in a spatial and a random particle order."""
+    for 1, 2, 3, 4 and 7 threads, in a spatial and a random particle order.
+    test_pair_terms: each pair function of include/relsph/pair_terms summed over every pair of a
+    random set in 1, 2, 3 D equals the direct sum of its formula (1e-12); momentum and charge
+    conserved to round-off (1e-14); pressure and stress work the adjoints of d sigma*/dtau and grad v,
+    the current divergence that of grad(mu/T) (1e-12); d sigma*/dtau a finite difference (1e-7);
+    the corrected gradient exact for a linear field (1e-12)."""
     cmake, ctest, build = cpp_build
     target = f"{name}_{variant}"
     _run([cmake, "--build", str(build), "--target", target])
