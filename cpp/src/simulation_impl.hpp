@@ -35,7 +35,10 @@
 #include "relsph/pair_terms/density_terms.hpp"
 #include "relsph/pair_terms/difference_gradient.hpp"
 #include "relsph/pair_terms/diffusion_flux.hpp"
+#include "relsph/pair_terms/kernel_scale_derivative.hpp"
 #include "relsph/pair_terms/pressure_force.hpp"
+#include "relsph/pair_terms/shock_viscosity.hpp"
+#include "relsph/pair_terms/smoothing_residual.hpp"
 #include "relsph/pair_terms/stress_divergence.hpp"
 #include "relsph/transport.hpp"
 #include "relsph/state_archive.hpp"
@@ -1048,9 +1051,8 @@ class Simulation final : public SimulationBase {
             const Index b = idx[p0 + t];
             double dx[D], grad[D];
             block.gradient(t, dx, grad);
-            double r_grad = 0.0;
-            for (int k = 0; k < D; ++k) r_grad += dx[k] * grad[k];
-            const double dW = -(D * W + r_grad) / (0.5 * (sa + smoothing_[b])) * pair_factor(a, b);
+            const double dW =
+                pair_terms::kernel_scale_derivative<D>(W, dx, grad, 0.5 * (sa + smoothing_[b])) * pair_factor(a, b);
             sum += nu[b] * dW;
             acc[0][b] += nua * dW;
           }
@@ -1131,18 +1133,16 @@ class Simulation final : public SimulationBase {
             const double W = block.W[t];
             if (W == 0.0) continue;
             const Index b = idx[p0 + t];
-            const double wb = nu[b] / sig[b] * W, wa = Va * W;
-            for (int m = 0; m < F; ++m) {
-              const double d = G[static_cast<std::size_t>(m) * n + b] - Ga[m];
-              row[m] += wb * d;
-              acc[m][b] -= wa * d;
-            }
+            const double Vb = nu[b] / sig[b];
+            double diff[F], row_b[F], dx[D], moment_b[D];
+            for (int m = 0; m < F; ++m) diff[m] = G[static_cast<std::size_t>(m) * n + b] - Ga[m];
+            pair_terms::smoothing_residual_pair<F>(W, Va, Vb, diff, row, row_b);
+            for (int m = 0; m < F; ++m) acc[m][b] += row_b[m];
             unusable += usable[b] ? 0.0 : 1.0;
             acc[F][b] += usable[a] ? 0.0 : 1.0;
-            for (int k = 0; k < D; ++k) {  // block.dx = x_a - x_b
-              m1[k] -= wb * block.dx[k][t];
-              acc[F + 1 + k][b] += wa * block.dx[k][t];
-            }
+            for (int k = 0; k < D; ++k) dx[k] = block.dx[k][t];  // x_a - x_b
+            pair_terms::first_moment_pair<D>(W, Va, Vb, dx, m1, moment_b);
+            for (int k = 0; k < D; ++k) acc[F + 1 + k][b] += moment_b[k];
           }
         }
         for (int m = 0; m < F; ++m) acc[m][a] += row[m];
@@ -1742,60 +1742,26 @@ class Simulation final : public SimulationBase {
     }
   }
 
-  /// The dissipation between particles a and b (docs/physics.md §5.9). Returns the pair viscosity,
-  /// in units of P/sigma*^2,
-  ///   Pi_ab = (alpha_a + alpha_b)/4 v_sig (-w_ab) (ws_a + ws_b)/2,  v_sig = c_a + c_b + beta |dv.e|,
-  /// w_ab = (u_hat_a - u_hat_b).e_ab < 0 (tetrad, e_ab the unit separation), 0 unless the pair
-  /// approaches, vg = (v_a - v_b).grad_a W_ab > 0 (v = u_hat/gamma, gt the tetrad kernel gradient;
-  /// vg is returned): the pair's heating Pi_ab vg >= 0 is the kinetic energy its force removes.
-  /// conduct: the heat particle a receives from b by the artificial conductivity, at fixed sigma
-  ///   2 kappa (alpha_a + alpha_b)/(2 alpha) v_c g (eps_b - eps_a) |gt| / (J sigma*_ab),
-  /// eps = e/sigma (the rest-frame energy per weight: T dS = d eps at fixed sigma and charges),
-  /// v_c = sqrt(|P_a - P_b|/w_ab) (w = e + P and sigma* the means of the pair), so that
-  /// d eps_a/dt = sum_b (nu_b/sigma*_ab) kappa alpha_ab v_c g (eps_b - eps_a) |grad W|: a diffusion of eps
-  /// with diffusivity ~ kappa v_c h, stable and positive in a step dt < h/v_c, that evens out the
-  /// jump of eps the particles' own S leaves where sigma* is smooth (SPH's contact error); b receives
-  /// the opposite. dx = x_a - x_b (coordinates), vel the coordinate velocities (D n).
-  /// signal: (alpha_a + alpha_b)/2 v_sig of an approaching pair (0 otherwise), for the time step.
+  /// The dissipation between particles a and b (docs/physics.md §5.9, pair_terms/shock_viscosity.hpp):
+  /// returns the pair viscosity Pi_ab in units of P/sigma*^2, with vg = (v_a - v_b).grad_a W_ab, the heat
+  /// a receives from b by the conductivity and the pair's signal speed for the time step. dx = x_a - x_b
+  /// (coordinates), gt the tetrad kernel gradient, vel the coordinate velocities (D n).
   double pair_dissipation(Index a, Index b, const double* dx, const double* gt, double tau, const double* vel,
                           const double* const* uh, double& vg, double& conduct, double& signal) const {
     const Index n = particles_.size();
     const auto& P = particles_;
     const ShockCapturingSettings& sc = settings_.sph.shock_capturing;
     const double* alpha = shock_.data();
-    const double* cs = alpha + n;
-    const double* ws = alpha + 2 * n;
-    const double* spec = alpha + 3 * n;
-    double r2 = 0.0, wv = 0.0, wu = 0.0, g2 = 0.0;
-    vg = 0.0;
-    for (int k = 0; k < D; ++k) {
-      const double scale = k == kEta ? tau : 1.0;  // coordinate -> tetrad (eta: tau d eta)
-      const double d = dx[k] * scale, dv = (vel[k * n + a] - vel[k * n + b]) * scale;
-      r2 += d * d;
-      wv += dv * d;
-      wu += (uh[k][a] - uh[k][b]) * d;
-      vg += dv * gt[k];
-      g2 += gt[k] * gt[k];
-    }
-    conduct = 0.0;
-    if (sc.conductivity > 0.0) {
-      const double dp = std::fabs(P.pressure[a] - P.pressure[b]);
-      const double wab = P.energy_density[a] + P.pressure[a] + P.energy_density[b] + P.pressure[b];
-      const double vc = std::sqrt(2.0 * dp / wab);
-      // g = 4 eps_a eps_b/(eps_a + eps_b)^2 (1 for equal eps): a cold particle next to a hot one takes at
-      // most ~4 eps of its own per kernel crossing time, so its relative heating rate, which the explicit
-      // step of its velocity (heating at fixed momentum slows it) must resolve, stays ~ v_c/h
-      const double sum = spec[a] + spec[b];
-      const double g = 4.0 * spec[a] * spec[b] / (sum * sum);
-      conduct = 2.0 * sc.conductivity * (alpha[a] + alpha[b]) / sc.alpha * vc * g * (spec[b] - spec[a]) * std::sqrt(g2) /
-                (Geo::jacobian(tau) * (P.sigma_star[a] + P.sigma_star[b]));
-    }
-    signal = 0.0;
-    if (!(vg > 0.0) || !(wu < 0.0) || !(r2 > 0.0)) return 0.0;
-    const double inv_r = 1.0 / std::sqrt(r2);
-    const double vsig = cs[a] + cs[b] + sc.beta * std::fabs(wv) * inv_r;
-    signal = 0.5 * (alpha[a] + alpha[b]) * vsig;
-    return 0.125 * (alpha[a] + alpha[b]) * vsig * (-wu * inv_r) * (ws[a] + ws[b]);
+    auto particle = [&](Index c) {
+      pair_terms::ShockParticle p{alpha[c], alpha[n + c], alpha[2 * n + c], alpha[3 * n + c], P.pressure[c],
+                                  P.energy_density[c], P.sigma_star[c], {}, {}};
+      for (int k = 0; k < D; ++k) p.v[k] = vel[k * n + c], p.u[k] = uh[k][c];
+      return p;
+    };
+    const pair_terms::ShockPair d = pair_terms::shock_pair_dissipation<D>(
+        particle(a), particle(b), dx, gt, kEta, tau, Geo::jacobian(tau), {sc.alpha, sc.beta, sc.conductivity});
+    vg = d.vg, conduct = d.conduct, signal = d.signal;
+    return d.Pi;
   }
 
   /// The specific-entropy rate of particle a from the pair dissipation: the heating sum

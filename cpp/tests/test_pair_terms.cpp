@@ -8,7 +8,11 @@
 // pressure-weighted d sigma*/dtau (ideal energy), the stress work equals minus the stress-weighted
 // velocity gradient (viscous energy), the current divergence is the adjoint of grad(mu/T); and
 // d sigma*/dtau is the time derivative of sigma* (a finite difference), the difference gradient
-// vanishes for a uniform field and the corrected gradient A L^{-1} is exact for a linear one.
+// vanishes for a uniform field and the corrected gradient A L^{-1} is exact for a linear one. The
+// kernel's scale derivative W' is the s-derivative of sigma* (a finite difference); the smoothing
+// residual and first moment are the direct sums, sum to zero with the weights V, and R = M m1 for
+// a linear field; the shock pair viscosity is the formula of docs/physics.md §5.9, symmetric in the
+// pair, zero for receding pairs, its heating Pi vg >= 0 and the conducted heat antisymmetric.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -22,7 +26,10 @@
 #include "relsph/pair_terms/density_terms.hpp"
 #include "relsph/pair_terms/difference_gradient.hpp"
 #include "relsph/pair_terms/diffusion_flux.hpp"
+#include "relsph/pair_terms/kernel_scale_derivative.hpp"
 #include "relsph/pair_terms/pressure_force.hpp"
+#include "relsph/pair_terms/shock_viscosity.hpp"
+#include "relsph/pair_terms/smoothing_residual.hpp"
 #include "relsph/pair_terms/stress_divergence.hpp"
 
 namespace pt = relsph::pair_terms;
@@ -368,6 +375,154 @@ void run(int n, double h, unsigned seed) {
   }
 }
 
+
+/// sph.adaptive_h and sph.gradient_deconvolution pair terms (kernel_scale_derivative.hpp,
+/// smoothing_residual.hpp) on the same kind of set.
+template <int D>
+void run_smoothing(int n, double h, unsigned seed) {
+  const std::string tag = std::to_string(D) + "D, " + std::to_string(n) + " particles: ";
+  const ParticleSet<D> s = make_set<D>(n, h, seed);
+  const std::vector<double> sigma = reference_density(s);
+  relsph::KernelEvaluator<D, relsph::Cartesian> kernel(h, h);
+  // W' summed with both rows (each pair once, a common factor s = 1) = d/ds of sum_b nu_b W(x_ab; s h)
+  std::vector<double> dsig(n, 0.0), direct_ds(n, 0.0), mag(n, 0.0);
+  constexpr int F = D * D;
+  std::vector<double> G(n * F), R(n * F, 0.0), m1(n * D, 0.0), Rd(n * F, 0.0), m1d(n * D, 0.0), Rmag(n * F, 0.0),
+      mmag(n * D, 0.0);
+  Eigen::Matrix<double, D, D> M;
+  std::mt19937_64 rng(seed + 7);
+  std::uniform_real_distribution<double> sym(-1.0, 1.0);
+  for (int i = 0; i < D; ++i)
+    for (int j = 0; j < D; ++j) M(i, j) = sym(rng);
+  for (int a = 0; a < n; ++a)  // a linear field G = c + M x, per component m = i * D + j: M(i, j) * x_j + c
+    for (int m = 0; m < F; ++m) G[a * F + m] = 0.1 * m + M(m / D, m % D) * s.x[a * D + m % D];
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      double dx[D], grad[D], W;
+      for (int k = 0; k < D; ++k) dx[k] = s.x[a * D + k] - s.x[b * D + k];
+      if (!kernel.evaluate(dx, W, grad)) continue;
+      const double dW = pt::kernel_scale_derivative<D>(W, dx, grad, 1.0);
+      dsig[a] += s.nu[b] * dW, dsig[b] += s.nu[a] * dW;
+      const double Va = s.nu[a] / sigma[a], Vb = s.nu[b] / sigma[b];
+      double diff[F], row_b[F], mb[D];
+      for (int m = 0; m < F; ++m) diff[m] = G[b * F + m] - G[a * F + m];
+      pt::smoothing_residual_pair<F>(W, Va, Vb, diff, &R[a * F], row_b);
+      for (int m = 0; m < F; ++m) R[b * F + m] += row_b[m];
+      pt::first_moment_pair<D>(W, Va, Vb, dx, &m1[a * D], mb);
+      for (int k = 0; k < D; ++k) m1[b * D + k] += mb[k];
+    }
+  const double eps = 1e-5;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) {
+      if (b == a) continue;
+      double dx[D], g[D];
+      for (int k = 0; k < D; ++k) dx[k] = s.x[a * D + k] - s.x[b * D + k];
+      const double Wp = direct_kernel<D>(dx, h * (1.0 + eps), g), Wm = direct_kernel<D>(dx, h * (1.0 - eps), g);
+      direct_ds[a] += s.nu[b] * (Wp - Wm) / (2.0 * eps);
+      mag[a] += std::abs(s.nu[b] * (Wp + Wm) / 2.0);
+      const double W = direct_kernel<D>(dx, h, g), Vb = s.nu[b] / sigma[b];
+      for (int m = 0; m < F; ++m) {
+        Rd[a * F + m] += Vb * W * (G[b * F + m] - G[a * F + m]);
+        Rmag[a * F + m] += std::abs(Vb * W * (G[b * F + m] - G[a * F + m]));
+      }
+      for (int k = 0; k < D; ++k) {
+        m1d[a * D + k] += Vb * W * (s.x[b * D + k] - s.x[a * D + k]);
+        mmag[a * D + k] += std::abs(Vb * W * (s.x[b * D + k] - s.x[a * D + k]));
+      }
+    }
+  double worst = 0.0, largest = 0.0;
+  for (int a = 0; a < n; ++a) {
+    worst = std::max(worst, std::abs(dsig[a] - direct_ds[a]) / (D * mag[a]));
+    largest = std::max(largest, std::abs(dsig[a]));
+  }
+  check(worst < 1e-7 && largest > 1.0, tag + "kernel scale derivative W' = d sigma*/ds, a finite difference (" + num(worst) + ")");
+  const Comparison cr = compare(R, Rd, Rmag), cm = compare(m1, m1d, mmag);
+  check(cr.worst <= kTolerance && cr.largest > 1e-3, tag + "smoothing residual = the direct sum sum V_b W_ab (G_b - G_a) (" + num(cr.worst) + ")");
+  check(cm.worst <= kTolerance && cm.largest > 1e-3, tag + "first moment = the direct sum sum V_b W_ab (x_b - x_a) (" + num(cm.worst) + ")");
+  // sum_a V_a R_a = 0 and sum_a V_a m1_a = 0 (each pair's two terms cancel); R = M m1 for the linear G
+  double total = 0.0, total_mag = 0.0, linear = 0.0;
+  for (int a = 0; a < n; ++a) {
+    const double Va = s.nu[a] / sigma[a];
+    for (int m = 0; m < F; ++m) total += Va * R[a * F + m], total_mag += std::abs(Va * R[a * F + m]);
+    for (int m = 0; m < F; ++m) {
+      const double want = M(m / D, m % D) * m1[a * D + m % D];
+      linear = std::max(linear, std::abs(R[a * F + m] - want) / Rmag[a * F + m]);
+    }
+  }
+  check(std::abs(total) < 1e-14 * total_mag, tag + "smoothing residual pair terms cancel, sum V_a R_a = 0 (" + num(std::abs(total) / total_mag) + ")");
+  check(linear <= kTolerance, tag + "linear field: residual = M . first moment (" + num(linear) + ")");
+}
+
+/// The shock pair viscosity (shock_viscosity.hpp) on random pairs: the formula of docs/physics.md
+/// §5.9 written out with the unit separation e_ab, symmetry, zero for receding pairs, heating >= 0.
+template <int D>
+void run_shock(int eta_axis, unsigned seed) {
+  const std::string tag = std::to_string(D) + "D" + (eta_axis >= 0 ? " (eta axis)" : "") + ": ";
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
+  const double tau = 1.7, J = 1.7;
+  const pt::ShockCoefficients sc{1.0, 2.0, 0.3};
+  auto particle = [&]() {
+    pt::ShockParticle p{0.2 + unit(rng), 0.3 + 0.2 * unit(rng), 0.5 + unit(rng), 0.5 + unit(rng), 0.2 + unit(rng),
+                        0.6 + unit(rng), 0.5 + unit(rng), {}, {}};
+    for (int k = 0; k < D; ++k) p.v[k] = 0.5 / std::sqrt(double(D)) * sym(rng), p.u[k] = 1.5 * sym(rng);
+    return p;
+  };
+  int approaching = 0, receding = 0;
+  double worst = 0.0, asym = 0.0, least_heat = 1.0, largest = 0.0;
+  bool zero_when_receding = true, symmetric = true;
+  for (int t = 0; t < 2000; ++t) {
+    const pt::ShockParticle pa = particle(), pb = particle();
+    double dx[D], gt[D], mdx[D], mgt[D], e[D], r2 = 0.0;
+    const double slope = -(0.5 + unit(rng));  // grad_a W = slope e_ab (tetrad), slope < 0: W falls with r
+    for (int k = 0; k < D; ++k) dx[k] = 0.3 * sym(rng);
+    for (int k = 0; k < D; ++k) {
+      const double d = dx[k] * (k == eta_axis ? tau : 1.0);
+      e[k] = d, r2 += d * d;
+    }
+    for (int k = 0; k < D; ++k) e[k] /= std::sqrt(r2), gt[k] = slope * e[k], mdx[k] = -dx[k], mgt[k] = -gt[k];
+    const pt::ShockPair ab = pt::shock_pair_dissipation<D>(pa, pb, dx, gt, eta_axis, tau, J, sc);
+    const pt::ShockPair ba = pt::shock_pair_dissipation<D>(pb, pa, mdx, mgt, eta_axis, tau, J, sc);
+    // the formula, with tetrad velocities dv = (v_a - v_b) (eta: tau d eta/dtau)
+    // (and the magnitudes of the sums' terms: the round-off scale where they cancel)
+    double w = 0.0, dve = 0.0, vg = 0.0, g2 = 0.0, w_mag = 0.0, dve_mag = 0.0, vg_mag = 0.0;
+    for (int k = 0; k < D; ++k) {
+      const double scale = k == eta_axis ? tau : 1.0;
+      w += (pa.u[k] - pb.u[k]) * e[k], w_mag += std::abs((pa.u[k] - pb.u[k]) * e[k]);
+      dve += (pa.v[k] - pb.v[k]) * scale * e[k], dve_mag += std::abs((pa.v[k] - pb.v[k]) * scale * e[k]);
+      vg += (pa.v[k] - pb.v[k]) * scale * gt[k], vg_mag += std::abs((pa.v[k] - pb.v[k]) * scale * gt[k]);
+      g2 += gt[k] * gt[k];
+    }
+    const double Pi_scale = (pa.alpha + pb.alpha) / 4.0 * (pa.cs + pb.cs + sc.beta * dve_mag) * w_mag * (pa.ws + pb.ws) / 2.0;
+    double Pi = 0.0;
+    if (w < 0.0 && vg > 0.0) {
+      ++approaching;
+      const double vsig = pa.cs + pb.cs + sc.beta * std::abs(dve);
+      Pi = (pa.alpha + pb.alpha) / 4.0 * vsig * std::abs(w) * (pa.ws + pb.ws) / 2.0;
+    } else {
+      ++receding;
+      zero_when_receding = zero_when_receding && ab.Pi == 0.0 && ab.signal == 0.0;
+    }
+    const double epsa = pa.spec, epsb = pb.spec;
+    const double vc = std::sqrt(std::abs(pa.pressure - pb.pressure) / ((pa.energy + pa.pressure + pb.energy + pb.pressure) / 2.0));
+    const double conduct = 2.0 * sc.conductivity * (pa.alpha + pb.alpha) / (2.0 * sc.alpha) * vc * 4.0 * epsa * epsb /
+                           ((epsa + epsb) * (epsa + epsb)) * (epsb - epsa) * std::sqrt(g2) / (J * (pa.sigma + pb.sigma) / 2.0);
+    worst = std::max(worst, std::abs(ab.Pi - Pi) / Pi_scale);
+    worst = std::max(worst, std::abs(ab.vg - vg) / vg_mag);
+    const double conduct_scale = std::abs(conduct) * (epsa + epsb) / std::abs(epsb - epsa) * (pa.pressure + pb.pressure) /
+                                 std::abs(pa.pressure - pb.pressure);
+    worst = std::max(worst, std::abs(ab.conduct - conduct) / conduct_scale);
+    largest = std::max(largest, ab.Pi);
+    symmetric = symmetric && ab.Pi == ba.Pi && ab.vg == ba.vg && ab.signal == ba.signal;
+    asym = std::max(asym, std::abs(ab.conduct + ba.conduct) / std::abs(ab.conduct));
+    least_heat = std::min(least_heat, ab.Pi * ab.vg);
+  }
+  check(approaching > 100 && receding > 100 && worst <= kTolerance && largest > 0.1,
+        tag + std::to_string(approaching) + " approaching pairs: Pi_ab, vg and the conducted heat = the formulas (" + num(worst) + ")");
+  check(zero_when_receding, tag + "receding pairs: Pi_ab = 0, no signal");
+  check(symmetric, tag + "Pi_ab, vg and the signal are the same for (b, a), bit for bit");
+  check(asym < 1e-15 && least_heat >= 0.0, tag + "conducted heat antisymmetric (" + num(asym) + "), heating Pi vg >= 0");
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -379,6 +534,14 @@ int main(int argc, char** argv) {
   run<1>(60, 0.09, 11u);
   run<2>(120, 0.13, 12u);
   run<3>(200, 0.17, 13u);
+  run_smoothing<1>(60, 0.09, 21u);
+  run_smoothing<2>(120, 0.13, 22u);
+  run_smoothing<3>(200, 0.17, 23u);
+  run_shock<1>(-1, 31u);
+  run_shock<1>(0, 32u);
+  run_shock<2>(-1, 33u);
+  run_shock<3>(-1, 34u);
+  run_shock<3>(2, 35u);
   std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "OK", failures);
   return failures;
 }

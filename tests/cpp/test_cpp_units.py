@@ -56,7 +56,9 @@ def test_cpp_unit(cpp_build: tuple[str, str, Path], name: str, variant: str) -> 
     random set in 1, 2, 3 D equals the direct sum of its formula (1e-12); momentum and charge
     conserved to round-off (1e-14); pressure and stress work the adjoints of d sigma*/dtau and grad v,
     the current divergence that of grad(mu/T) (1e-12); d sigma*/dtau a finite difference (1e-7);
-    the corrected gradient exact for a linear field (1e-12)."""
+    the corrected gradient exact for a linear field (1e-12); W' = d sigma*/ds (1e-7), the smoothing
+    residual and first moment = their direct sums (1e-12), the shock pair viscosity = its formula
+    (1e-12), symmetric bit for bit, zero for receding pairs, its heating >= 0."""
     cmake, ctest, build = cpp_build
     target = f"{name}_{variant}"
     _run([cmake, "--build", str(build), "--target", target])
