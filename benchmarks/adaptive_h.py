@@ -109,7 +109,7 @@ def run(cfg: dict, variant: str, out: Path) -> dict:
 
 #: --knudsen: name -> the hydro options over input/trento_event.yaml's (docs/physics.md §4.7)
 KNUDSEN_VARIANTS: dict[str, dict] = {
-    "defaults (max_knudsen 10, free-streamed start)": {},
+    "defaults (max_knudsen 30, free-streamed start)": {},
     "max_knudsen null": {"max_knudsen": None},
     "navier_stokes start": {"initial": "navier_stokes"},
     "navier_stokes start, max_knudsen null": {"initial": "navier_stokes", "max_knudsen": None},

@@ -180,14 +180,15 @@ def test_growth_start_keeps_the_smooth_flow_errors(tmp_path: Path) -> None:
     Gubser flow to tau = 2 (coarse: spacing 0.1, h 0.2) keeps its fixed-h accuracy. Measured,
     fixed -> growth_start 2 (-> growth_start 1): ideal, with the grad-h term of the pressure force
     (grad_h_pass), T 0.469 % -> 0.513 % (0.494 % without the term; growth_start 1 without it
-    0.935 %); viscous T 0.494 % -> 0.520 % (0.934 %), u^x 0.698 % -> 0.700 % (0.974 %), pi^xx
+    0.935 %); viscous, with the grad-h term of the stress divergence, T 0.494 % -> 0.540 % (0.520 % without
+    the term; growth_start 1 without it 0.934 %), u^x 0.698 % -> 0.700 % (0.974 %), pi^xx
     6.59 % -> 6.74 % (8.86 %), pi^etaeta 2.55 % -> 2.03 % (3.67 %)."""
     for viscous in (False, True):
         fixed = gubser_errors(tmp_path, viscous, False)
         late = gubser_errors(tmp_path, viscous, True, growth_start=2.0)
         for key in fixed:
             assert late[key] < 1.1 * fixed[key], (key, fixed, late)
-        assert late["T"] == pytest.approx((1.053 if viscous else 1.092) * fixed["T"], rel=0.02)
+        assert late["T"] == pytest.approx(1.092 * fixed["T"], rel=0.02)
 
 
 @pytest.mark.parametrize("viscous", [False, True], ids=["ideal", "viscous"])

@@ -125,7 +125,8 @@ def test_a_frozen_cluster_joined_to_live_fluid_is_evolved() -> None:
     """The same cold square placed next to the hot one (x in [1.1, 2.1] fm: within reach): it is
     frozen but joined to live fluid, so it is evolved, not dead -- even its far side, which no
     unfrozen particle reaches (the old rule killed those). dt = 0.005 fm/c: the hot/cold interface
-    deforms at 148/fm (the fixed step's stability bound is 0.0068 fm/c)."""
+    deforms at 148/fm (the fixed step's stability bound is 0.0068 fm/c). Energy: measured 1.03e-5 (the
+    interface particles beyond hydro.max_knudsen are ideal fluid; below 1e-5 before the cut)."""
     sim = _core.Simulation(viscous_cartesian(0.005, True))
     x = np.arange(-1.0, 2.1 + 1e-9, 0.1)
     y = np.arange(-1.0, 1.0 + 1e-9, 0.1)
@@ -136,7 +137,7 @@ def test_a_frozen_cluster_joined_to_live_fluid_is_evolved() -> None:
     e0 = sim.conservation()["energy"]
     sim.advance(0.2)
     assert sim.dead == 0
-    assert abs(sim.conservation()["energy"] / e0 - 1) < 1e-5
+    assert abs(sim.conservation()["energy"] / e0 - 1) < 2e-5
 
 
 def approaching_clusters(eos: Any) -> tuple[Any, int]:

@@ -234,52 +234,53 @@ def test_trento_lumpy_ideal_and_viscous(tmp_path: Path, run_hydro: Any) -> None:
     assert regulated.energy_drift() < 2e-3
 
 
-def test_trento_lumpy_viscous_failures(tmp_path: Path) -> None:
-    """Two viscous lumpy starts that fail today, each with one line naming the time:
+def test_trento_lumpy_viscous_starts(tmp_path: Path, run_hydro: Any) -> None:
+    """Two hard viscous lumpy starts:
     - pi from the unbounded Navier-Stokes start (navier_stokes_bound 0; the default bound runs it,
-      tests/physics/test_viscous_start.py): "non-positive entropy of particle 5 at tau = 0.662096 fm/c
-      after step 1" (0.7 before the deformation limit saw the acceleration; the edge particle's
-      gradients are those of the cutoff);
-    - a 2-layer buffer at the cutoff density: the adaptive step collapses (1e-14 fm/c at
-      tau = 0.7) or a buffer particle's entropy goes negative near tau = 0.61; the message names
-      the limit or the particle.
-    A fixed engine ends both with a result (conservation checked) or names particle and cause."""
+      tests/physics/test_viscous_start.py) fails with one line naming the time: "non-positive entropy
+      of particle 5 at tau = 0.663971 fm/c after step 1" (the edge particle's gradients are those of
+      the cutoff);
+    - a 2-layer buffer at the cutoff density from pi = 0: with the Knudsen cut (docs/physics.md §4.7)
+      the buffer is ideal fluid and the run ends well, measured 15 steps, 288 cuts, energy 1.6e-4,
+      momentum 1.8e-4, entropy +2.5 %; without it (max_knudsen null) the adaptive step collapses or a
+      buffer particle's entropy goes negative near tau = 0.61 (tests/io/test_failure_report.py)."""
     event = trento_event(tmp_path)
     with pytest.raises(RunError) as err:
         run_config(trento_run(event, 1.0, {**VISCOUS, "initial": "navier_stokes", "navier_stokes_bound": 0.0}), tmp_path / "a.h5")
     assert one_line(err.value).startswith(
-        "relsph: engine: non-positive entropy of particle 5 at tau = 0.662096 fm/c after step 1 "
+        "relsph: engine: non-positive entropy of particle 5 at tau = 0.663971 fm/c after step 1 "
     )
-    with pytest.raises(RunError) as err:
-        run_config(trento_run(event, 1.0, VISCOUS, buffer=True), tmp_path / "b.h5")
-    # which of the two failures comes first depends on round-off (tests/io/test_failure_report.py);
-    # measured on a Xeon: non-positive entropy of particle 569 after step 970 at tau = 0.6107
-    assert re.match(
-        r"relsph: engine: (adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 0\.(6|7)\d* fm/c, set by the "
-        r"(CFL|relaxation|deformation) limit \(.* of particle \d+|non-positive entropy of particle \d+ at tau = "
-        r"0\.(6|7)\d* fm/c after step \d+ )", one_line(err.value)
-    ), str(err.value)
+    buffer = run_hydro(trento_run(event, 1.0, VISCOUS, buffer=True), "buffer")
+    assert buffer.result.status == "ok" and buffer.result.knudsen_cuts > 100
+    assert buffer.energy_drift() < 5e-4 and buffer.momentum_drift() < 5e-4
+    s = buffer.conservation["entropy"]
+    assert s[-1] / s[0] - 1 == pytest.approx(0.025, abs=0.005)
 
 
 def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (11^3 = 1331 particles, steps 0.4 fm and 0.2 in eta). Ideal to
-    tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0): today the
-    adaptive step collapses after 827 steps at tau = 1.00108 fm/c (with a fixed h: 1284 steps, tau =
-    1.00139), set by the deformation limit (7e8 1/fm at particle 838, e = 1e-8 of the peak: the
+    tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0) to tau = 1.3
+    with the Knudsen cut (docs/physics.md §4.7): 15 steps, 151 particles ideal, energy 5.0e-5,
+    momentum 9.5e-6. Without the cut (max_knudsen null) the adaptive step collapses after 198 steps at tau = 1.00088 fm/c (827 steps
+    and tau 1.00108 before the viscous grad-h term), set by the deformation limit (3e8 1/fm at particle 1247;
+    before 7e8 at particle 838, e = 1e-8 of the peak: the
     noise's near-vacuum cells are crushed by their neighbours). Before the deformation limit saw the acceleration the first step (dt_max =
     0.1) ended in "non-positive entropy of particle 20 at tau = 1.1 fm/c after step 1". The default
-    (bounded Navier-Stokes) start fails too (tests/physics/test_viscous_start.py); the milder noise of
-    power 1 runs from either."""
+    (bounded Navier-Stokes) start runs too, with the cut (tests/physics/test_viscous_start.py); the
+    milder noise of power 1 runs from either."""
     grid = white_noise(tmp_path, 3, 2.0, dimension=3, n=11)
     ideal = run_hydro(grid_run(grid, 1.5, dimension=3), "m3")
     assert ideal.result.particles == 1331
     assert ideal.energy_drift() < 2e-3 and ideal.momentum_drift() < 5e-4
+    viscous = run_hydro(grid_run(grid, 1.3, VISCOUS, dimension=3), "m3v")
+    assert viscous.result.status == "ok" and viscous.result.knudsen_cuts > 100
+    assert viscous.energy_drift() < 2e-4 and viscous.momentum_drift() < 5e-5
     with pytest.raises(RunError) as err:
-        run_config(grid_run(grid, 1.3, VISCOUS, dimension=3), tmp_path / "m3v.h5")
+        run_config(grid_run(grid, 1.3, {**VISCOUS, "max_knudsen": None}, dimension=3), tmp_path / "m3v.h5")
     assert re.match(
-        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00108 fm/c, set by the "
+        r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00088 fm/c, set by the "
         r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\), sqrt\(f \|du/dtau\|/l\)\) "
-        r"[0-9.e+-]+ 1/fm of particle 838\)",
+        r"[0-9.e+-]+ 1/fm of particle 1247\)",
         one_line(err.value),
     ), one_line(err.value)
 
@@ -338,7 +339,9 @@ def test_large_eta_over_s(run_hydro: Any, eta_over_s: float, entropy: float) -> 
     Measured: energy 3.2e-5 / 3.4e-5, momentum 1e-16, entropy -0.71 % / -0.66 % (the initial
     pibar > 0 of this state lowers the entropy at first, docs/config.md `viscous`)."""
     shear = {"model": "constant", "eta_over_s": eta_over_s, "second_order": "israel-stewart"}
-    hydro = {"shear": shear, "initial": "analytic"}
+    # max_knudsen null: the stresses of every particle are evolved (the default cut makes the cold
+    # outer particles of eta/s = 5 ideal fluid: entropy -0.08 % instead)
+    hydro = {"shear": shear, "initial": "analytic", "max_knudsen": None}
     run = run_hydro(gubser(1.2, hydro, True), f"eta{eta_over_s:g}")
     assert run.result.status == "ok"
     assert run.energy_drift() < 1e-4 and run.momentum_drift() < 1e-12

@@ -59,13 +59,14 @@ def test_bounded_start_is_the_first_order_one_scaled_down(tmp_path: Path) -> Non
 
 def test_trento_lumpy_events_run_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
     """TRENTo-model Pb+Pb events of the built-in generator (relsph.ic.glauber), tau 0.6 -> 1 fm/c.
-    b = 10 fm (521 particles): measured 178 steps, energy 6.4e-5, momentum 1.4e-6, entropy +7.1 %;
+    b = 10 fm (521 particles): measured 16 steps (117 particles made ideal by the Knudsen cut, docs/physics.md
+    §4.7; 178 steps before it), energy 1.3e-4, momentum 2.2e-6, entropy +6.95 % (+7.1 % before);
     unbounded (navier_stokes_bound 0): "non-positive entropy of particle 5 after step 1". b = 0 on
-    |x|, |y| < 8 fm: 216 steps, energy 3.9e-5, entropy +7.3 %."""
+    |x|, |y| < 8 fm: 15 steps, energy 9.6e-5, entropy +7.2 % (216 steps, +7.3 % before)."""
     event = trento_event(tmp_path)
     run = run_hydro(trento_run(event, 1.0, dict(V)), "trento")
     assert run.result.status == "ok" and run.result.viscous_initialisation == "navier_stokes"
-    assert run.result.steps == pytest.approx(178, abs=10)
+    assert run.result.steps == pytest.approx(16, abs=3) and run.result.knudsen_cuts == pytest.approx(117, abs=12)
     assert run.energy_drift() < 2e-4 and run.momentum_drift() < 1e-5
     s = run.conservation["entropy"]
     assert s[-1] / s[0] - 1 == pytest.approx(0.071, abs=0.01)
@@ -87,12 +88,12 @@ def test_trento_lumpy_events_run_from_the_default_start(tmp_path: Path, run_hydr
 
 def test_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
     """(2+1)D Milne white noise (e = 5 U GeV/fm^3, 441 particles), tau 1 -> 1.5 fm/c, with the
-    defaults of a state read from a file (adaptive h). Measured: 453 steps, energy 3.7e-4, momentum
-    6.6e-6, entropy +5.2 % (to tau = 3: 32032 steps, energy 2.3e-3, entropy +15.7 %); with a fixed h
-    424 steps, energy 2.8e-5 (to tau = 3: 8790 steps, 1.9e-5, +15 %). Unbounded with a fixed h:
-    "non-positive entropy of particle 61 at tau = 1.238 fm/c after step 138" (before the bound and
-    the acceleration term: the step collapsed at tau = 1.15); with adaptive h the unbounded start
-    runs too."""
+    defaults of a state read from a file (adaptive h, the Knudsen cut of docs/physics.md §4.7: 11
+    particles ideal). Measured: 24 steps, energy 6.1e-5, momentum 4.3e-6, entropy +5.0 % (to tau = 3:
+    76 steps, energy 1.2e-4, entropy +15.3 %; before the cut and the viscous grad-h term 453 steps,
+    3.7e-4, and to tau = 3 32032 steps, 2.3e-3); with a fixed h 24 steps, energy 7.1e-5 (before the
+    cut 424 steps, 2.8e-5). Unbounded with a fixed h it runs with the cut (23 steps, 1.0e-4); without
+    it (max_knudsen null): "non-positive entropy of particle 61 at tau = 1.238 fm/c after step 138"."""
     noise = white_noise(tmp_path, 1, 1.0)
     run = run_hydro(grid_run(noise, 1.5, dict(V)), "noise")
     assert run.result.status == "ok"
@@ -100,16 +101,17 @@ def test_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any)
     s = run.conservation["entropy"]
     assert s[-1] / s[0] - 1 == pytest.approx(0.052, abs=0.01)
     fixed = run_hydro(grid_run(noise, 1.5, dict(V), sph={"adaptive_h": {"enabled": False}}), "noise_fixed")
-    assert fixed.energy_drift() < 5e-5
+    assert fixed.energy_drift() < 2e-4
     with pytest.raises(RunError, match=r"non-positive entropy of particle 61 at tau = 1\.238\d* fm/c after step 138 "):
-        run_config(grid_run(noise, 1.5, {**V, "navier_stokes_bound": 0.0}, sph={"adaptive_h": {"enabled": False}}),
+        run_config(grid_run(noise, 1.5, {**V, "navier_stokes_bound": 0.0, "max_knudsen": None}, sph={"adaptive_h": {"enabled": False}}),
                    tmp_path / "unbounded.h5")
 
 
 def test_milne_3d_white_noise_runs_from_the_default_start(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (e = 5 U, 11^3 = 1331 particles, 0.4 fm and 0.2 in eta), tau 1 -> 1.1.
-    Measured: 105 steps, energy 7.5e-6, momentum 3.7e-7, entropy +1.25 % (to 1.3: 2322 steps,
-    +3.6 %). Unbounded: "non-positive entropy of particle 1304 at tau = 1.025 fm/c after step 1"."""
+    Measured: 3 steps (12 particles ideal by the Knudsen cut; 105 before it), energy 1.7e-5, momentum
+    2.9e-7, entropy +1.24 %. Unbounded: "non-positive entropy of particle 616 at tau = 1.034 fm/c
+    after step 1"; without the cut (max_knudsen null) particle 1304 at tau = 1.025."""
     noise = white_noise(tmp_path, 3, 1.0, dimension=3, n=11)
     run = run_hydro(grid_run(noise, 1.1, dict(V), dimension=3), "m3")
     assert run.result.status == "ok" and run.result.particles == 1331
@@ -117,14 +119,15 @@ def test_milne_3d_white_noise_runs_from_the_default_start(tmp_path: Path, run_hy
     s = run.conservation["entropy"]
     assert s[-1] / s[0] - 1 == pytest.approx(0.0125, abs=0.003)
     with pytest.raises(RunError, match=r"non-positive entropy of particle 1304 at tau = 1\.025\d* fm/c after step 1 "):
-        run_config(grid_run(noise, 1.1, {**V, "navier_stokes_bound": 0.0}, dimension=3), tmp_path / "unbounded.h5")
+        run_config(grid_run(noise, 1.1, {**V, "navier_stokes_bound": 0.0, "max_knudsen": None}, dimension=3),
+                   tmp_path / "unbounded.h5")
 
 
 @pytest.mark.parametrize(
     "dimension, power, ideal, message",
     [
-        (2, 4.0, 180, r"adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00001 fm/c, set by the deformation limit"),
-        (3, 2.0, 196, r"non-positive entropy of particle 838 at tau = 1\.00106 fm/c after step 1 "),
+        (2, 4.0, 161, r"adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00001 fm/c, set by the deformation limit"),
+        (3, 2.0, 153, r"non-positive entropy of particle 838 at tau = 1\.00106 fm/c after step 1 "),
     ],
 )
 def test_near_vacuum_noise_runs_viscous_with_the_knudsen_cut(
@@ -133,19 +136,18 @@ def test_near_vacuum_noise_runs_viscous_with_the_knudsen_cut(
     """Noise with near-vacuum cells (e = 5 U^4 in (2+1)D: a quarter below 5e-3 of the peak; 5 U^2 in
     (3+1)D), tau 1 -> 1.3, from the default start: a light particle between heavy ones is
     accelerated by their pressure at ~1e8/fm, its Knudsen number reaches ~1e7, and the particles
-    beyond hydro.max_knudsen = 10 are evolved as ideal fluid (docs/physics.md §4.7). Measured
-    (adaptive h): (2+1)D 7 steps, 180 of 441 particles ideal at the end, energy + work 3.1e-3 (a fixed
-    h: 5.9e-4; the ideal run of the same state: 4.0e-4 in 4 steps, 8.7e-4 with a fixed h -- the
-    adaptive RK2 step's error on these accelerations, and with adaptive h the grad-h term viscous
-    runs lack); (3+1)D 6 steps, 196 of 1331 ideal, 8.4e-5. Without the cut (max_knudsen null) they
-    fail as before: the step collapses, or the entropy turns negative within the first step."""
+    beyond hydro.max_knudsen = 30 are evolved as ideal fluid (docs/physics.md §4.7). Measured
+    (adaptive h): (2+1)D 15 steps, 161 of 441 particles ideal at the end (166 cuts), energy + work
+    3.1e-5, momentum 4.6e-5, entropy +3.0 %; (3+1)D 14 steps, 153 of 1331 ideal, 4.6e-5, 1.0e-5. (The
+    ideal runs of the same states: 4.0e-4 and 6.0e-4 in 3-4 steps.) Without the cut (max_knudsen
+    null) they fail as before: the step collapses, or the entropy turns negative in the first step."""
     n = 21 if dimension == 2 else 11
     noise = white_noise(tmp_path, 1 if dimension == 2 else 3, power, dimension=dimension, n=n)
     run = run_hydro(grid_run(noise, 1.3, dict(V), dimension=dimension), "noise")
     assert run.result.status == "ok"
     flags = run.snapshots[-1][1]["knudsen_ideal"]
     assert int(flags.sum()) == pytest.approx(ideal, abs=ideal // 10) and run.result.knudsen_cuts >= int(flags.sum())
-    assert run.energy_drift() < (5e-3 if dimension == 2 else 5e-4) and run.momentum_drift() < 2e-4
+    assert run.energy_drift() < 2e-4 and run.momentum_drift() < 2e-4
     ideal_particles = flags == 1
     assert np.all(run.snapshots[-1][1]["shear_stress"][ideal_particles] == 0.0)
     with pytest.raises(RunError) as err:
@@ -188,8 +190,10 @@ def test_knudsen_cut_keeps_energy_and_momentum(tmp_path: Path, eos: str, bound: 
 def test_bjorken_at_large_eta_over_s(tmp_path: Path, run_hydro: Any, eta_over_s: float) -> None:
     """(1+1)D Bjorken flow (T0 = 0.5 GeV, tau0 = 0.6 fm/c) at eta/s = 1 and 5 from the default
     start, to tau = 3: first-order pi^etaeta/P would be 3.5 and 17.5 (a negative longitudinal
-    pressure); bounded to 0.5. Unbounded: non-positive entropy after 13 and 32 steps. Measured:
-    energy + work 1.1e-4, entropy +36 % / +42 %."""
+    pressure); bounded to 0.5. Measured: energy + work 1.1e-4 / 1.5e-4, entropy +36 % / +40 % (at
+    eta/s = 5 the Knudsen number is 13: the 4 edge particles beyond hydro.max_knudsen = 30 become
+    ideal; +42 % before the cut). Unbounded, without the cut: non-positive entropy after 39 and 18
+    steps (with it, eta/s = 1 runs with energy 2.3e-2 and entropy +76 %: not a sensible start)."""
     cfg = {
         "dimension": 1, "coordinates": "milne", "threads": 1,
         "initial_conditions": {"type": "bjorken", "tau0": 0.6, "T0": 0.5, "eta_max": 4.0, "spacing_eta": 0.05},
@@ -202,6 +206,7 @@ def test_bjorken_at_large_eta_over_s(tmp_path: Path, run_hydro: Any, eta_over_s:
     centre = np.abs(run.snapshots[0][1]["position"][:, 0]) < 1.0
     np.testing.assert_allclose(principal_deficit(run.snapshots[0][1])[centre], 0.5, rtol=1e-6)
     s = run.conservation["entropy"]
-    assert s[-1] / s[0] - 1 == pytest.approx({1.0: 0.361, 5.0: 0.425}[eta_over_s], abs=0.02)
+    assert s[-1] / s[0] - 1 == pytest.approx({1.0: 0.361, 5.0: 0.401}[eta_over_s], abs=0.02)
     with pytest.raises(RunError, match=r"non-positive entropy"):
-        run_config({**cfg, "hydro": {**cfg["hydro"], "navier_stokes_bound": 0.0}}, tmp_path / "unbounded.h5")
+        run_config({**cfg, "hydro": {**cfg["hydro"], "navier_stokes_bound": 0.0, "max_knudsen": None}},
+                   tmp_path / "unbounded.h5")

@@ -12,8 +12,9 @@
 /// fallen below max_knudsen / 2. Where Kn >> 1 (a light particle in near-vacuum accelerated by
 /// heavy neighbours: Kn ~ 1e7) the relaxation equations cannot follow the flow at any step the
 /// run could afford, and the first-order stresses they aim for are meaningless.
-/// Not applied with charge diffusion (whose currents are part of the state); on the EoS ladder the
-/// ideal state is solved on the particle's own rung.
+/// Not applied with charge diffusion (whose currents are part of the state) or with source terms
+/// (a particle made ideal under a jet's deposit reached a non-finite velocity: not yet understood);
+/// on the EoS ladder the ideal state is solved on the particle's own rung.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -66,7 +67,7 @@ class KnudsenCut {
       return false;
     } else {
       const double K = sim.settings_.hydro.max_knudsen;
-      if (!(K > 0.0) || sim.diffusion_) return false;
+      if (!(K > 0.0) || sim.diffusion_ || sim.source_coupling_.active()) return false;
       const Index n = sim.particles_.size();
       ideal_.resize(static_cast<std::size_t>(n), 0);
       const StateLayout& L = sim.particles_.layout;
