@@ -20,6 +20,7 @@ writes benchmarks/results/adaptive_h.json.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import platform
@@ -31,6 +32,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from scenes import cpu_model  # noqa: E402  (benchmarks/scenes.py)
 
 RUN = r"""
 import json, sys
@@ -56,9 +59,12 @@ print(json.dumps({
 
 
 def lumpy_config(folder: Path) -> dict:
-    sys.path.insert(0, str(ROOT / "tests" / "physics"))
+    # tests/scenes.py, under its own name (benchmarks/scenes.py is "scenes" here)
     sys.path.insert(0, str(ROOT / "tests"))
-    from scenes import trento_event, trento_run
+    spec = importlib.util.spec_from_file_location("test_scenes", ROOT / "tests" / "scenes.py")
+    test_scenes = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(test_scenes)
+    trento_event, trento_run = test_scenes.trento_event, test_scenes.trento_run
 
     cfg = trento_run(trento_event(folder), 30.0)
     cfg["freezeout"] = {"temperature": 0.15, "stop_when_frozen": True}
@@ -119,7 +125,7 @@ KNUDSEN_VARIANTS: dict[str, dict] = {
 def knudsen(repeat: int, out: Path) -> None:
     """input/trento_event.yaml at its defaults with and without the Knudsen cut, from its
     free-streamed start and from the Navier-Stokes start, the variants alternating."""
-    results: dict = {"machine": platform.node(), "cpu": _cpu(), "date": time.strftime("%Y-%m-%d"), "runs": {}}
+    results: dict = {"machine": platform.node(), "cpu": cpu_model(), "date": time.strftime("%Y-%m-%d"), "runs": {}}
     with tempfile.TemporaryDirectory() as tmp:
         cfg = realistic_config(Path(tmp))
         runs: dict[str, list[dict]] = {v: [] for v in KNUDSEN_VARIANTS}
@@ -141,15 +147,6 @@ def knudsen(repeat: int, out: Path) -> None:
                                      "cpu_s_runs": [r.get("cpu_s") for r in rs]}
     out.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
 
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def main() -> None:

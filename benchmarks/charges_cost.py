@@ -35,18 +35,12 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scenes import cpu_model  # noqa: E402
+
 MU_OVER_T = (0.3, 0.2, 0.1)
 T_CENTRE = 0.4  # GeV at r = 0, tau0
 
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def main(argv=None) -> int:
@@ -197,7 +191,7 @@ def main(argv=None) -> int:
             "viscous": "eta/s 0.2, tau_pi 5 eta/(e+P), israel-stewart, pi = 0 at tau0, max_inverse_reynolds 5",
             "lattice": "eos.type lattice with fallback (the ladder), default table and parameters",
         },
-        "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
+        "machine": {"platform": platform.platform(), "cpu": cpu_model(), "cpus": os.cpu_count()},
         "python": sys.version.split()[0],
         "date": time.strftime("%Y-%m-%d"),
         "results": results,

@@ -14,11 +14,15 @@ import argparse
 import copy
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scenes import cpu_model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = {
@@ -62,7 +66,7 @@ def main() -> None:
     shift = float(np.max(np.abs(best[True]["crossing"] - best[False]["crossing"])))
     for b in best.values():
         b.pop("crossing")
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo", encoding="utf-8") if line.startswith("model name")), "?")
+    cpu = cpu_model()
     result = {"machine": {"cpu": cpu, "nproc": os.cpu_count()}, "threads": args.threads,
               "without": best[False], "with_skip_dead": best[True],
               "speedup": best[False]["cpu_seconds"] / best[True]["cpu_seconds"], "max_crossing_shift_fm": shift}

@@ -35,20 +35,14 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scenes import cpu_model  # noqa: E402
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def _write(args: argparse.Namespace, record: dict) -> int:
     """The result file: the record plus the machine, Python and date."""
-    record = {**record, "machine": {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count()},
+    record = {**record, "machine": {"platform": platform.platform(), "cpu": cpu_model(), "cpus": os.cpu_count()},
               "python": sys.version.split()[0], "date": time.strftime("%Y-%m-%d")}
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")

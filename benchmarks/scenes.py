@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
+import platform
+from pathlib import Path
+
 import numpy as np
 
 HBARC = 0.1973269804  # GeV fm
+
+
+def cpu_model() -> str:
+    """The CPU model the results were measured on (/proc/cpuinfo; else the platform's word)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
 
 
 def gubser_lattice(particles: int, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -14,8 +14,12 @@ import argparse
 import json
 import os
 import platform
+import sys
 import tempfile
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scenes import cpu_model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,7 +52,7 @@ def main() -> None:
                 if name not in best or r["us_per_particle_step_core"] < best[name]["us_per_particle_step_core"]:
                     best[name] = r
     extra = best["on"]["us_per_particle_step_core"] / best["off"]["us_per_particle_step_core"] - 1
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo", encoding="utf-8") if line.startswith("model name")), "?")
+    cpu = cpu_model()
     result = {"machine": {"cpu": cpu, "nproc": os.cpu_count(), "python": platform.python_version()},
               "threads": args.threads, "repeat": args.repeat, "off": best["off"], "on": best["on"], "extra_cost": extra}
     out = ROOT / "benchmarks" / "results" / "sources_cost.json"
