@@ -54,11 +54,10 @@ def _run(job: dict) -> dict:
     }
     if viscous:
         cfg["hydro"] = {"shear": {"model": "constant", "eta_over_s": 0.2, "tau_pi_coefficient": 5.0,
-                                  "second_order": "israel-stewart"},
-                      # the outermost, dilute particles reach sqrt(pi:pi)/P ~ 20 (far outside
-                      # hydrodynamics) and their entropy would turn negative at fine spacing;
-                      # the regulator acts there only (r > 4 fm), not in the compared region
-                      "regulator": {"max_inverse_reynolds": 5.0}}
+                                  "second_order": "israel-stewart"}}
+        # no regulator: the outermost, dilute corner particles (Knudsen numbers > 30, far outside
+        # hydrodynamics; their entropy turned negative at fine spacing) are ideal fluid by the
+        # default hydro.max_knudsen (docs/physics.md §4.7), at r > 6 fm, outside the compared region
     with tempfile.TemporaryDirectory() as tmp:
         cpu0 = time.process_time()
         result = run_simulation(config_from_dict(cfg), output=str(Path(tmp) / "wp.h5"), progress=False)

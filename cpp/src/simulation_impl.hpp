@@ -2550,7 +2550,7 @@ class Simulation final : public SimulationBase {
   template <class Archive>
   void serialize_header(Archive& a) {
     std::uint64_t magic = 0x7273706853544154ULL;  // "rsphSTAT"
-    std::int32_t version = 2, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
+    std::int32_t version = 3, dimension = D, milne = std::is_same_v<Coords, Milne>, viscous = Viscous, charged = Charged;
     std::int64_t n = particles_.size();
     std::int32_t sources = source_coupling_.active() ? source_coupling_.set().jet_count() + 1 : 0;
     const auto expected = std::make_tuple(magic, version, dimension, milne, viscous, charged, sources);

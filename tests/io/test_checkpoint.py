@@ -259,3 +259,36 @@ def test_ladder_rung_changes_resume_bit_identical() -> None:
     ca, cb = a.conservation(), b.conservation()
     for key, value in ca.items():
         assert np.array_equal(np.asarray(value), np.asarray(cb[key])), key
+
+
+def test_knudsen_cut_resumes_bit_identical(tmp_path: Path) -> None:
+    """The Knudsen cut's per-particle state (which particles are ideal fluid, the cut count) is in
+    the saved state: near-vacuum white noise (e = 5 U^4, 441 particles, docs/physics.md §4.7) saved at
+    tau = 1.1 fm/c with ~160 particles ideal and resumed in a fresh engine ends bit for bit as the
+    uninterrupted run at tau = 1.3."""
+    from scenes import grid_run, white_noise
+    from relsph.config import config_from_dict
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+
+    cfg = config_from_dict(grid_run(white_noise(tmp_path, 1, 4.0), 1.3, {"shear": {"model": "constant", "eta_over_s": 0.2}}))
+    state = build_initial_conditions(cfg)
+
+    def start() -> Any:
+        sim = make_engine(cfg)
+        sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values,
+                       **initialise_arguments(cfg, state))
+        return sim
+
+    a = start()
+    a.advance(1.1)
+    assert a.snapshot()["knudsen_ideal"].sum() > 100
+    blob = a.state_bytes()
+    a.advance(1.3)
+    b = start()
+    b.load_state_bytes(blob)
+    b.advance(1.3)
+    assert a.steps == b.steps and a.tau == b.tau and a.knudsen_cuts == b.knudsen_cuts > 100
+    sa, sb = a.snapshot(), b.snapshot()
+    for key, value in sa.items():
+        assert np.array_equal(value, sb[key]), key
