@@ -423,10 +423,11 @@ def test_spent_jet_ends_at_zero(run_hydro: Any) -> None:
     deposit heats the fluid, s at the jet grows, so does the loss. Each step's loss is capped at the
     energy the jet had at the step's start (cpp/include/relsph/sources.hpp, JET EXHAUSTION): each jet
     ends at exactly 0 (before the cap: -58.25 GeV, 2 x 558.25 GeV deposited), 2 x 500 / 0.1 = 10000
-    GeV per unit eta are deposited, and no record has a negative energy. Measured: 361 steps, last
-    active record at tau = 1.0066. The per-step energy balance stays off by 0.70 at the end (at
+    GeV per unit eta are deposited, and no record has a negative energy. Measured: 41 steps, 88
+    dilute particles made ideal by the Knudsen cut away from the deposits (docs/physics.md §4.7;
+    361 steps before it), last active record at tau < 1.01. The per-step energy balance stays off by 0.70 at the end (at
     worst 1.12), as before the cap: that is the viscous fluid's response to 10 TeV per unit eta in
-    77 GeV of fluid (the regulator acts 25796 times, 53 GeV), not the jets' bookkeeping, which is
+    77 GeV of fluid (the regulator acts 3124 times; 25796 before the cut), not the jets' bookkeeping, which is
     exact."""
     run = run_hydro(jet_run(500.0, 1.15, dEdl0=3000.0), "spent")
     c = run.conservation

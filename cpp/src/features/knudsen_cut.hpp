@@ -12,9 +12,10 @@
 /// fallen below max_knudsen / 2. Where Kn >> 1 (a light particle in near-vacuum accelerated by
 /// heavy neighbours: Kn ~ 1e7) the relaxation equations cannot follow the flow at any step the
 /// run could afford, and the first-order stresses they aim for are meaningless.
-/// Not applied with charge diffusion (whose currents are part of the state) or with source terms
-/// (a particle made ideal under a jet's deposit reached a non-finite velocity: not yet understood);
-/// on the EoS ladder the ideal state is solved on the particle's own rung.
+/// Not applied with charge diffusion (whose currents are part of the state); a particle a source
+/// deposits into stays viscous (made ideal under the deposit of a spent jet, a particle's velocity
+/// became non-finite; likely cause: a light-like deposit into ideal fluid drives |T^{tau i}| to
+/// T^{tau tau}); on the EoS ladder the ideal state is solved on the particle's own rung.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -67,13 +68,23 @@ class KnudsenCut {
       return false;
     } else {
       const double K = sim.settings_.hydro.max_knudsen;
-      if (!(K > 0.0) || sim.diffusion_ || sim.source_coupling_.active()) return false;
+      if (!(K > 0.0) || sim.diffusion_) return false;
       const Index n = sim.particles_.size();
       ideal_.resize(static_cast<std::size_t>(n), 0);
       const StateLayout& L = sim.particles_.layout;
+      // A particle a source deposits into stays viscous (its pi takes up what the deposit brings).
+      const double* deposit = sim.source_coupling_.active() ? sim.source_coupling_.dP() : nullptr;
       bool changed = false;
       for (Index a = 0; a < n; ++a) {
         if (sim.dead_particles_.is_dead(a)) continue;
+        if (deposit) {
+          bool fed = false;
+          for (int k = 0; k <= D; ++k) fed = fed || deposit[static_cast<std::size_t>(k) * n + a] != 0.0;
+          if (fed) {
+            ideal_[static_cast<std::size_t>(a)] = 0;
+            continue;
+          }
+        }
         double relax = 0.0;
         if (sim.shear_on_) relax = std::max(relax, sim.particles_.tau_pi[a]);
         if (sim.bulk_on_) relax = std::max(relax, sim.particles_.tau_Pi[a]);
