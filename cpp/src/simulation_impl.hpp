@@ -1850,6 +1850,7 @@ class Simulation final : public SimulationBase {
     if constexpr (Viscous) {  // the isotropic part of the momentum flux: (P + Pi)/sigma*^2
       grad_h_base_.resize(n);
       const double* Pi = L.bulk(y);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a)
         grad_h_base_[a] = (particles_.pressure[a] + Pi[a]) / (particles_.sigma_star[a] * particles_.sigma_star[a]);
       q = grad_h_base_.data();
