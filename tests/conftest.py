@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -28,6 +29,40 @@ for _layer in LAYERS:
     sys.path.insert(0, str(Path(__file__).resolve().parent / _layer))
 
 from hydro_run import HydroRun, run_config  # noqa: E402
+
+
+# What the tools themselves leave in a checkout (the virtual environment, the build folder,
+# pytest's and Python's caches): everything else a suite adds or changes in the repository is a
+# test writing where it must not.
+TOOL_PATHS = (".venv/", "build/", ".pytest_cache/", ".hypothesis/")
+
+
+def repository_changes(root: Path) -> set[str] | None:
+    """``git status`` of the checkout at ``root`` (untracked, ignored and modified paths) without
+    the tools' own folders; None where ``root`` is no git checkout or git is missing."""
+    if not (root / ".git").exists():
+        return None
+    try:
+        proc = subprocess.run(["git", "status", "--porcelain", "--ignored"], cwd=root, capture_output=True,
+                              text=True, encoding="utf-8", timeout=120)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if proc.returncode != 0:
+        return None
+    entries = {line for line in proc.stdout.splitlines() if len(line) > 3}
+    return {e for e in entries if not e[3:].startswith(TOOL_PATHS) and "__pycache__/" not in e}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def repository_left_as_found() -> Iterator[None]:
+    """No test writes into the checkout: a file a test leaves there (an output written to the
+    current folder, a regenerated document) would make the next run, or a clean clone, differ."""
+    root = Path(__file__).resolve().parents[1]
+    before = repository_changes(root)
+    yield
+    after = repository_changes(root)
+    if before is not None and after is not None and after - before:
+        pytest.fail("the suite wrote into the repository: " + ", ".join(sorted(after - before)), pytrace=False)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -148,3 +148,33 @@ def test_referenced_test_files_exist() -> None:
                 missing += [f"{p.relative_to(ROOT)}:{n}: {m}" for m in TEST_FILE_REFERENCE.findall(line)
                             if not (ROOT / m).is_file()]
     assert not missing, "\n".join(missing)
+
+
+def test_repository_guard_sees_what_a_test_writes(tmp_path: Path) -> None:
+    """conftest's session guard: a file added or a tracked file changed in a checkout is seen,
+    the tools' folders (virtual environment, build, caches) are not."""
+    import shutil
+    import subprocess
+
+    from conftest import repository_changes
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path / "checkout"
+    repo.mkdir()
+    assert repository_changes(repo) is None  # not a checkout
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "init.defaultBranch=main"]
+    subprocess.run([*git, "init", "-q"], cwd=repo, check=True, timeout=60)
+    (repo / ".gitignore").write_text("*.h5\nbuild/\n", encoding="utf-8")
+    (repo / "doc.md").write_text("a\n", encoding="utf-8")
+    subprocess.run([*git, "add", "."], cwd=repo, check=True, timeout=60)
+    subprocess.run([*git, "commit", "-q", "-m", "x"], cwd=repo, check=True, timeout=60)
+    assert repository_changes(repo) == set()
+    (repo / "build").mkdir()
+    (repo / "build" / "x.o").write_text("", encoding="utf-8")
+    (repo / ".pytest_cache").mkdir()
+    (repo / ".pytest_cache" / "v").write_text("", encoding="utf-8")
+    assert repository_changes(repo) == set()
+    (repo / "out.h5").write_text("", encoding="utf-8")  # ignored, yet written by a test
+    (repo / "doc.md").write_text("b\n", encoding="utf-8")
+    assert repository_changes(repo) == {"!! out.h5", " M doc.md"}
