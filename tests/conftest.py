@@ -38,8 +38,9 @@ TOOL_PATHS = (".venv/", "build/", ".pytest_cache/", ".hypothesis/")
 
 
 def repository_changes(root: Path) -> set[str] | None:
-    """``git status`` of the checkout at ``root`` (untracked, ignored and modified paths) without
-    the tools' own folders; None where ``root`` is no git checkout or git is missing."""
+    """The untracked and ignored paths of the checkout at ``root`` (``git status``) without the
+    tools' own folders; None where ``root`` is no git checkout or git is missing. (Changes to
+    tracked files are left out: an edit made while the suite runs is not a test's doing.)"""
     if not (root / ".git").exists():
         return None
     try:
@@ -49,14 +50,14 @@ def repository_changes(root: Path) -> set[str] | None:
         return None
     if proc.returncode != 0:
         return None
-    entries = {line for line in proc.stdout.splitlines() if len(line) > 3}
+    entries = {line for line in proc.stdout.splitlines() if len(line) > 3 and line[:2] in ("??", "!!")}
     return {e for e in entries if not e[3:].startswith(TOOL_PATHS) and "__pycache__/" not in e}
 
 
 @pytest.fixture(scope="session", autouse=True)
 def repository_left_as_found() -> Iterator[None]:
     """No test writes into the checkout: a file a test leaves there (an output written to the
-    current folder, a regenerated document) would make the next run, or a clean clone, differ."""
+    current folder or next to an input) would make the next run, or a clean clone, differ."""
     root = Path(__file__).resolve().parents[1]
     before = repository_changes(root)
     yield

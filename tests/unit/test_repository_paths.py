@@ -151,8 +151,8 @@ def test_referenced_test_files_exist() -> None:
 
 
 def test_repository_guard_sees_what_a_test_writes(tmp_path: Path) -> None:
-    """conftest's session guard: a file added or a tracked file changed in a checkout is seen,
-    the tools' folders (virtual environment, build, caches) are not."""
+    """conftest's session guard: a file added to a checkout, ignored or not, is seen; the tools'
+    folders (virtual environment, build, caches) and edits of tracked files are not."""
     import shutil
     import subprocess
 
@@ -175,6 +175,8 @@ def test_repository_guard_sees_what_a_test_writes(tmp_path: Path) -> None:
     (repo / ".pytest_cache").mkdir()
     (repo / ".pytest_cache" / "v").write_text("", encoding="utf-8")
     assert repository_changes(repo) == set()
-    (repo / "out.h5").write_text("", encoding="utf-8")  # ignored, yet written by a test
     (repo / "doc.md").write_text("b\n", encoding="utf-8")
-    assert repository_changes(repo) == {"!! out.h5", " M doc.md"}
+    assert repository_changes(repo) == set()
+    (repo / "out.h5").write_text("", encoding="utf-8")  # ignored, yet written by a test
+    (repo / "notes.txt").write_text("", encoding="utf-8")
+    assert repository_changes(repo) == {"!! out.h5", "?? notes.txt"}
