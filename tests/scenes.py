@@ -87,3 +87,34 @@ def lattice_bjorken(eos: Any, T0: float, mu_over_T: float, tau_end: float = 1.6,
 
 def energy_change(first: dict, last: dict) -> float:
     return float((last["energy"] + last["longitudinal_work"]) / (first["energy"] + first["longitudinal_work"]) - 1)
+
+
+def iccing_event(tmp_path: Path, seed: int = 1, step: float = 0.4, half_width: float = 6.0) -> Path:
+    """An ICCING-format file (x y e rhoB rhoS rhoQ, (2+1)D, at tau0): 40 Gaussian hot spots of
+    width 0.5 fm, gamma-distributed weights (peak e ~ 30 GeV/fm^3), and 150 q-qbar-like pairs of
+    opposite charge densities (B = 1/3, Q = 2/3 of the quark's, S = -1 for half of them; width
+    0.3 fm, pair separation ~0.4 fm, ~0.3/fm^3), damped by e/(e + 1 GeV/fm^3) so that cold
+    cells carry little charge, as ICCING's charges sit where the gluons split; net B, S, Q near
+    zero. Cells with e > 1e-6 GeV/fm^3 are written."""
+    rng = np.random.default_rng(seed)
+    axis = np.arange(-half_width, half_width + 1e-9, step)
+    X, Y = np.meshgrid(axis, axis, indexing="ij")
+    e = np.zeros_like(X)
+    for _ in range(40):
+        cx, cy = rng.normal(0.0, 2.5, 2)
+        e += rng.gamma(1.0, 8.0) * np.exp(-((X - cx) ** 2 + (Y - cy) ** 2) / (2 * 0.5**2))
+    rho = np.zeros((3,) + X.shape)
+    for _ in range(150):
+        cx, cy = rng.normal(0.0, 2.5, 2)
+        d = rng.normal(0.0, 0.2, 2)
+        amplitude, strange = 0.3 * rng.choice([-1.0, 1.0]), rng.choice([0.0, 1.0])
+        for sign in (1.0, -1.0):
+            g = sign * amplitude * np.exp(-((X - cx - sign * d[0]) ** 2 + (Y - cy - sign * d[1]) ** 2) / (2 * 0.3**2))
+            rho += np.stack([g / 3.0, -strange * g, 2.0 * g / 3.0])
+    rho *= e / (e + 1.0)
+    keep = e > 1e-6
+    path = tmp_path / f"iccing_{seed}.dat"
+    rows = np.stack([X[keep], Y[keep], e[keep], rho[0][keep], rho[1][keep], rho[2][keep]], axis=1)
+    text = [f"0 {step} {step} 0 {axis[0]} {axis[0]}"] + [" ".join(f"{v:.10e}" for v in r) for r in rows]
+    path.write_text("\n".join(text) + "\n", encoding="utf-8")
+    return path

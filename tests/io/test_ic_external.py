@@ -352,34 +352,100 @@ def test_iccing_round_trip(tmp_path: Path) -> None:
         from_ccake(path, 3, TAU0)
 
 
-@pytest.mark.parametrize(
-    "fmt, column, message",
-    [
-        ("ccake", "rhoB", r"ic\.dat: line 7: rhoB = 0\.25 is non-zero \(1 non-zero entries\): conserved charges \(rhoB, rhoS, rhoQ\) are not supported yet"),
-        ("ccake", "rhoQ", r"ic\.dat: line 7: rhoQ = 0\.25 is non-zero"),
-        ("iccing", "rhoS", r"ic\.dat: line 7: rhoS = 0\.25 is non-zero"),
-        ("diffusion", "qB2", r"ic\.dat: line 7: qB2 = 0\.25 is non-zero"),
-    ],
-)
-def test_ccake_charges_are_rejected(tmp_path: Path, fmt: str, column: str, message: str) -> None:
+def _iccing_with_charges(tmp_path: Path, rng: np.random.Generator) -> tuple[Path, dict[str, np.ndarray]]:
+    """An ICCING file (x y e rhoB rhoS rhoQ) whose charge densities have both signs."""
+    cells = ccake_rows(2, rng)
+    n = cells["e"].size
+    rho = {name: np.where(cells["e"] > 0.0, rng.normal(0.0, 0.2, n), 0.0) for name in ("rhoB", "rhoS", "rhoQ")}
+    table = np.stack([cells["x"], cells["y"], cells["e"], rho["rhoB"], rho["rhoS"], rho["rhoQ"]], axis=1)
+    path = tmp_path / "iccing.dat"
+    path.write_text(f"0 {DX} {DY} 0 {cells['x'].min()} {cells['y'].min()}\n"
+                    + "\n".join(" ".join(repr(float(v)) for v in r) for r in table) + "\n", encoding="utf-8")
+    return path, {**cells, **rho}
+
+
+def test_iccing_charges_are_read(tmp_path: Path) -> None:
+    """rhoB, rhoS, rhoQ become the particles' rest-frame charge densities (columns B, S, Q); the
+    net charges are those of the grid."""
+    path, cells = _iccing_with_charges(tmp_path, np.random.default_rng(5))
+    state = from_ccake(path, 2, TAU0, energy_cutoff=0.0)
+    keep = cells["e"] > 0.0
+    assert state.charge_field == "charge_density"
+    np.testing.assert_array_equal(state.charges, np.stack([cells[c][keep] for c in ("rhoB", "rhoS", "rhoQ")], axis=1))
+    for name in "BSQ":
+        grid_total = float(np.sum(cells[f"rho{name}"])) * DX * DY
+        assert state.totals[f"charge_{name}_grid"] == pytest.approx(grid_total, rel=1e-12)
+        assert state.totals[f"charge_{name}_particles"] == pytest.approx(grid_total, rel=1e-12)
+    # the buffer carries no charge
+    buffered = from_ccake(path, 2, TAU0, energy_cutoff=0.0, buffer=BufferSpec(True, 1e-3, 1))
+    np.testing.assert_array_equal(buffered.charges[buffered.buffer], 0.0)
+    np.testing.assert_array_equal(buffered.charges[~buffered.buffer], state.charges)
+    # a file whose charges are all zero needs none
+    zero = tmp_path / "zero.dat"
+    zero.write_text("\n".join([path.read_text(encoding="utf-8").splitlines()[0]] + [
+        " ".join(line.split()[:3] + ["0", "0", "0"]) for line in path.read_text(encoding="utf-8").splitlines()[1:]]) + "\n",
+        encoding="utf-8")
+    assert from_ccake(zero, 2, TAU0).charges is None
+
+
+def test_charge_dropped_by_the_cutoff_is_an_error(tmp_path: Path) -> None:
+    """The cutoff may drop cells, not the charge they carry (beyond 1e-3 of sum |rho| dV)."""
+    path, cells = _iccing_with_charges(tmp_path, np.random.default_rng(6))
+    lines = path.read_text(encoding="utf-8").splitlines()
+    first = lines[1].split()
+    lines[1] = " ".join(first[:2] + ["1e-9", "5.0", first[4], first[5]])  # a cold cell with much baryon charge
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(InitialConditionError, match=r"iccing\.dat: the particles do not reproduce the grid's net charge B "
+                       r"to 0\.001 of its sum \|rhoB\| dV = [0-9.]+: the cells below energy_cutoff = 1e-06 carry 0\.375 of it"):
+        from_ccake(path, 2, TAU0, energy_cutoff=1e-6)
+
+
+def test_a_charge_the_run_does_not_evolve_is_an_error(tmp_path: Path) -> None:
+    """A file with charge densities runs with hydro.charges listing them; leaving one out would drop
+    it (one line naming the key, the file and the charges to list)."""
+    path, _ = _iccing_with_charges(tmp_path, np.random.default_rng(7))
+    cfg = {"dimension": 2, "coordinates": "milne",
+           "initial_conditions": {"type": "ccake", "file": str(path), "tau0": TAU0, "energy_cutoff": 0.0},
+           "eos": {"type": "lattice"}, "hydro": {"charges": ["B", "Q"]}}  # fmt: skip
+    with pytest.raises(InitialConditionError, match=r"^relsph: hydro\.charges: .*iccing\.dat: rhoS is non-zero in \d+ particles but "
+                       r"the run evolves B, Q; set hydro\.charges: \[B, S, Q\]") as err:
+        build_initial_conditions(config_from_dict(cfg))
+    assert "\n" not in str(err.value)
+    cfg["hydro"]["charges"] = ["B", "S", "Q"]
+    state = build_initial_conditions(config_from_dict(cfg))
+    assert state.charges.shape == (state.n_particles, 3)
+    # without charges at all (and a charge-less EoS)
+    with pytest.raises(InitialConditionError, match=r"rhoB is non-zero in \d+ particles but the run evolves none"):
+        build_initial_conditions(config_from_dict({**cfg, "eos": {"type": "conformal"}, "hydro": {}}))
+
+
+def test_iccing_charges_with_free_streaming_are_an_error(tmp_path: Path) -> None:
+    path, _ = _iccing_with_charges(tmp_path, np.random.default_rng(8))
+    cfg = {"dimension": 2, "coordinates": "milne", "eos": {"type": "lattice"}, "hydro": {"charges": ["B", "S", "Q"]},
+           "initial_conditions": {"type": "ccake", "file": str(path), "energy_cutoff": 0.0, "free_streaming": {"tau_fs": 0.5}}}
+    with pytest.raises(InitialConditionError, match=r"free_streaming: .*iccing\.dat: the grid has charge densities \(rhoB, rhoS, rhoQ\); "
+                       r"free streaming here carries T\^\{mu nu\} only"):
+        build_initial_conditions(config_from_dict(cfg))
+
+
+def test_ccake_charges_and_diffusion_columns(tmp_path: Path) -> None:
+    """CCAKE's 17 columns: rhoB, rhoS, rhoQ are read; its 12 diffusion columns must be zero (not read)."""
     cells = ccake_rows(2, np.random.default_rng(3))
+    n = cells["e"].size
+    rho_q = np.where(cells["e"] > 0.0, 0.1 * np.arange(n) / n, 0.0)
+    state = from_ccake(write_ccake(tmp_path / "ic.dat", cells, {"rhoQ": rho_q}), 2, TAU0)
+    keep = cells["e"] > 0.0
+    np.testing.assert_array_equal(state.charges[:, 2], rho_q[keep])
+    np.testing.assert_array_equal(state.charges[:, :2], 0.0)
     path = write_ccake(tmp_path / "ic.dat", cells)
     lines = path.read_text(encoding="utf-8").splitlines()
-    if fmt == "iccing":
-        names = ["x", "y", "e", "rhoB", "rhoS", "rhoQ"]
-        rows = [[float(v) for v in line.split()] for line in lines[1:]]
-        lines = ["0 0.25 0.3 0 -1 -1.2"] + [" ".join(repr(r[CCAKE_COLUMNS.index(c)]) for c in names) for r in rows]
-        names_all = names
-    elif fmt == "diffusion":
-        lines = [lines[0]] + [line + " 0" * 12 for line in lines[1:]]
-        names_all = list(CCAKE_COLUMNS) + [f"q{c}{k}" for c in "BSQ" for k in range(4)]
-    else:
-        names_all = list(CCAKE_COLUMNS)
-    fields = lines[6].split()  # line 7 of the file
-    fields[names_all.index(column)] = "0.25"
+    lines = [lines[0]] + [line + " 0" * 12 for line in lines[1:]]
+    fields = lines[6].split()
+    fields[len(CCAKE_COLUMNS) + 2] = "0.25"  # qB2 on line 7
     lines[6] = " ".join(fields)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    with pytest.raises(InitialConditionError, match=message) as err:
+    with pytest.raises(InitialConditionError, match=r"ic\.dat: line 7: qB2 = 0\.25 is non-zero \(1 non-zero entries\): initial "
+                       r"diffusion currents are not read") as err:
         from_ccake(path, 2, TAU0)
     assert str(err.value).startswith("relsph: initial_conditions.file: ") and "\n" not in str(err.value)
 
@@ -578,9 +644,17 @@ def test_grid3d_round_trip(tmp_path: Path, suffix: str) -> None:
 
 def test_grid3d_malformed_and_charges(tmp_path: Path) -> None:
     data = grid3d_data()
-    bad = dict(data, rhoS=np.where(data["energy_density"] > 3.8, 0.5, 0.0))
-    with pytest.raises(InitialConditionError, match=r"g\.npz: dataset 'rhoS' has 1 non-zero entries \(first 0\.5 at index \(4, 3, 2\)\): conserved charges .* not supported yet"):
-        from_grid3d(write_grid(tmp_path / "g.npz", bad))
+    charged = dict(data, rhoS=np.where(data["energy_density"] > 3.8, 0.5, 0.0))
+    state = from_grid3d(write_grid(tmp_path / "g.npz", charged))
+    keep = data["energy_density"] > 0.0
+    np.testing.assert_array_equal(state.charges[:, 1], charged["rhoS"][keep])
+    np.testing.assert_array_equal(state.charges[:, [0, 2]], 0.0)
+    plain = from_file(write_grid(tmp_path / "plain.npz", {k: v for k, v in charged.items() if k not in ("shear_stress", "bulk_pressure")}), 3, "milne")
+    np.testing.assert_array_equal(plain.charges, state.charges)
+    assert plain.charge_field == "charge_density"
+    nan_rho = dict(charged, rhoB=np.where(data["energy_density"] > 3.8, np.nan, 0.0))
+    with pytest.raises(InitialConditionError, match=r"g\.npz: dataset 'rhoB' has 1 non-finite entries \(first at index \(4, 3, 2\)\)"):
+        from_grid3d(write_grid(tmp_path / "g.npz", nan_rho))
     with pytest.raises(InitialConditionError, match=r"dataset 'shear_stress' has shape \(9, 7, 5, 6\), expected \(9, 7, 5, 10\)"):
         from_grid3d(write_grid(tmp_path / "g.npz", dict(data, shear_stress=np.zeros((9, 7, 5, 6)))))
     nan_pi = data["shear_stress"].copy()
@@ -589,12 +663,9 @@ def test_grid3d_malformed_and_charges(tmp_path: Path) -> None:
         from_grid3d(write_grid(tmp_path / "g.npz", dict(data, shear_stress=nan_pi)))
     with pytest.raises(InitialConditionError, match=r"dataset 'bulk_pressure' has shape \(9, 7\), expected \(9, 7, 5\)"):
         from_grid3d(write_grid(tmp_path / "g.npz", dict(data, bulk_pressure=np.zeros((9, 7)))))
-    # type: file never drops initial viscous data or charges silently
+    # type: file never drops initial viscous data silently (its charges: test above)
     with pytest.raises(InitialConditionError, match=r"dataset 'shear_stress' \(initial viscous data\) is read by initial_conditions.type grid3d only"):
         from_file(write_grid(tmp_path / "g.npz", data), 3, "milne")
-    no_pi = {k: v for k, v in bad.items() if k not in ("shear_stress", "bulk_pressure")}
-    with pytest.raises(InitialConditionError, match=r"dataset 'rhoS' has 1 non-zero entries"):
-        from_file(write_grid(tmp_path / "g.npz", no_pi), 3, "milne")
 
 
 def test_grid3d_config(tmp_path: Path) -> None:

@@ -44,22 +44,18 @@ def build_initial_conditions(cfg: Any) -> InitialState:
     coordinates = str(cfg.coordinates)
     geo = geometry(dimension, coordinates)
 
-    if kind == "file" and getattr(ic, "free_streaming", None) is not None:
-        from .external import free_streamed_grid
+    if kind in ("file", "trento", "ccake", "grid3d"):
+        from .cells import check_evolved_charges
+        from .external import build, file_path, free_streamed_grid
 
-        return free_streamed_grid(cfg)
-    if kind == "file":
-        return grid.from_file(
-            ic.path,
-            dimension,
-            coordinates,
-            field=ic.field,
-            energy_cutoff=float(ic.energy_cutoff),
-        )
-    if kind in ("trento", "ccake", "grid3d"):
-        from .external import build
-
-        return build(cfg)
+        if kind == "file" and getattr(ic, "free_streaming", None) is not None:
+            state: InitialState = free_streamed_grid(cfg)
+        elif kind == "file":
+            state = grid.from_file(ic.path, dimension, coordinates, field=ic.field, energy_cutoff=float(ic.energy_cutoff))
+        else:
+            state = build(cfg)
+        check_evolved_charges(state, list(cfg.hydro.charges), str(ic.path) if kind == "file" else file_path(ic))
+        return state
     if kind not in _REQUIRED_GEOMETRY:
         raise InitialConditionError(
             f"relsph: initial_conditions.type: unknown type {kind!r} (expected file, trento, ccake, "

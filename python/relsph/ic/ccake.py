@@ -17,8 +17,11 @@ The formats are those CCAKE (https://github.com/the-nuclear-confectionery/CCAKE)
 Blank lines and further ``#`` lines are skipped, as CCAKE does. relsph converts to its
 orthonormal tetrad: ``tau u^eta = tau0 ueta``, ``tau pi^{i eta} = tau0 pi^{i eta}``,
 ``tau^2 pi^{eta eta} = tau0^2 pietaeta``; the time components follow from transversality, and
-the tensor must be traceless (to :data:`TRACE_TOLERANCE`). Conserved charges are not supported
-yet: any non-zero rhoB, rhoS, rhoQ (or diffusion current) is an error naming the line.
+the tensor must be traceless (to :data:`TRACE_TOLERANCE`). ``rhoB rhoS rhoQ`` are the rest-frame
+charge densities n_B, n_S, n_Q [1/fm^3] (as ``e`` is the rest-frame energy density): the run
+evolves them when ``hydro.charges`` lists them, and a non-zero density of a charge it does not
+list is an error (:func:`relsph.ic.cells.check_evolved_charges`). Initial diffusion currents
+(qB0..qQ3) are not read: a non-zero one is an error naming the line.
 """
 
 from __future__ import annotations
@@ -36,8 +39,9 @@ from .cells import (
     ExternalInitialState,
     cells_to_particles,
     complete_shear_stress,
+    charge_densities,
     file_error,
-    reject_charges,
+    reject_nonzero,
 )
 from .state import FloatArray, InitialConditionError
 
@@ -214,8 +218,10 @@ def ccake_cells(
     if not (np.isfinite(tau0) and tau0 > 0.0):
         raise InitialConditionError(f"relsph: initial_conditions.tau0: must be > 0, got {tau0!r}")
     where = [f.where(i) for i in range(f.data.shape[0])]
-    for name in ("rhoB", "rhoS", "rhoQ", *[c for c in DIFFUSION_COLUMNS if c in f.columns]):
-        reject_charges(source, name, f.column(name), where)
+    for name in [c for c in DIFFUSION_COLUMNS if c in f.columns]:
+        reject_nonzero(source, name, f.column(name), "initial diffusion currents are not read (relsph starts "
+                       "them at zero); write the file without them or with zeros", where)
+    charges = charge_densities({name: f.column(name) for name in ("rhoB", "rhoS", "rhoQ")})
 
     e = f.column("e")
     negative = e < 0.0
@@ -314,6 +320,7 @@ def ccake_cells(
         u=u,
         shear_stress=shear,
         bulk_pressure=bulk,
+        charges=charges,
     )
 
 

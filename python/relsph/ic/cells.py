@@ -16,8 +16,12 @@ field per cell, velocities and, where the file has them, the initial viscous str
    file (and the numbers) if the cutoff dropped, or the buffer added, more than that.
 
 The resulting :class:`ExternalInitialState` records the totals, so callers can report them.
-Conserved charges are not evolved by relsph: :func:`reject_charges` turns any non-zero charge
-density into an error naming the file and the first offending line or index.
+Conserved charge densities (``rhoB``, ``rhoS``, ``rhoQ``: ICCING, CCAKE, grid files) travel with
+the cells as rest-frame densities n_B, n_S, n_Q [1/fm^3] (:func:`charge_densities`); buffer
+particles carry none, and each net charge the particles carry is checked against the grid's like
+the total of the field. Which of them the run evolves is checked by :func:`check_evolved_charges`.
+What relsph does not read (initial diffusion currents) is an error naming the file and the first
+offending line or index (:func:`reject_nonzero`).
 """
 
 from __future__ import annotations
@@ -39,14 +43,16 @@ __all__ = [
     "ExternalInitialState",
     "SHEAR_COLUMNS",
     "cells_to_particles",
+    "charge_densities",
+    "check_evolved_charges",
     "complete_shear_stress",
     "file_error",
-    "reject_charges",
+    "reject_nonzero",
 ]
 
 #: Relative tolerance of the check sum(particles value * volume) == sum(grid value * volume).
 TOTAL_TOLERANCE = 1e-3
-#: Charge densities the readers recognise (1/fm^3); none is evolved yet.
+#: Charge densities the readers recognise (1/fm^3), columns B, S, Q of ``InitialState.charges``.
 CHARGES = ("rhoB", "rhoS", "rhoQ")
 
 IntArray = npt.NDArray[np.int64]
@@ -87,6 +93,8 @@ class CellData:
     u: FloatArray
     shear_stress: Optional[FloatArray] = None
     bulk_pressure: Optional[FloatArray] = None
+    #: rest-frame n_B, n_S, n_Q [1/fm^3] per cell (cells x 3), None where the file has none
+    charges: Optional[FloatArray] = None
 
     @property
     def cell_volume(self) -> float:
@@ -109,24 +117,46 @@ class ExternalInitialState(ViscousInitialState):
     source: str = ""
 
 
-def reject_charges(source: str, name: str, values: FloatArray, where: Optional[list[str]] = None) -> None:
-    """Raise if a charge density ``name`` has a non-zero entry.
-
-    ``where[i]`` describes entry i in the message (``line 7``, ``index (3, 4, 0)``); by default
-    the flat index is shown.
-    """
+def reject_nonzero(source: str, name: str, values: FloatArray, what: str, where: Optional[list[str]] = None) -> None:
+    """Raise if column or dataset ``name`` (data relsph does not read, ``what`` says why) has a
+    non-zero entry. ``where[i]`` describes entry i in the message (``line 7``, ``index (3, 4, 0)``);
+    by default the flat index is shown."""
     values = np.asarray(values, dtype=np.float64).ravel()
     bad = values != 0.0
     if not np.any(bad):
         return
     first = int(np.argmax(bad))
     place = where[first] if where is not None else f"entry {first}"
-    raise file_error(
-        source,
-        f"{place}: {name} = {values[first]:.6g} is non-zero ({int(bad.sum())} non-zero entries): "
-        "conserved charges (rhoB, rhoS, rhoQ) are not supported yet -- relsph evolves no charge "
-        "currents, and dropping them silently would change the physics",
-    )
+    raise file_error(source, f"{place}: {name} = {values[first]:.6g} is non-zero ({int(bad.sum())} non-zero entries): {what}")
+
+
+def charge_densities(columns: dict[str, FloatArray]) -> Optional[FloatArray]:
+    """The N x 3 charge densities (B, S, Q) of a file's ``rhoB``, ``rhoS``, ``rhoQ`` columns (a
+    missing one is zero); None where every entry is zero (the run then needs no charges)."""
+    present = [np.asarray(columns[name], dtype=np.float64).ravel() for name in CHARGES if name in columns]
+    if not present or not any(np.any(c != 0.0) for c in present):
+        return None
+    n = present[0].size
+    return np.stack([np.asarray(columns[name], dtype=np.float64).ravel() if name in columns else np.zeros(n)
+                     for name in CHARGES], axis=1)
+
+
+def check_evolved_charges(state: object, evolved: list[str], source: str) -> None:
+    """A charge density the run does not evolve must be zero: dropping it would change the
+    physics (the EoS at mu = 0, charge conservation). ``evolved`` is ``hydro.charges``."""
+    charges = getattr(state, "charges", None)
+    if charges is None or getattr(state, "charge_field", None) != "charge_density":
+        return
+    for column, name in enumerate("BSQ"):
+        nonzero = np.asarray(charges)[:, column] != 0.0
+        if name not in evolved and np.any(nonzero):
+            listed = ", ".join(evolved) if evolved else "none"
+            needed = [x for i, x in enumerate("BSQ") if np.any(np.asarray(charges)[:, i] != 0.0)]
+            raise InitialConditionError(
+                f"relsph: hydro.charges: {source}: rho{name} is non-zero in {int(nonzero.sum())} particles "
+                f"but the run evolves {listed}; set hydro.charges: [{', '.join(needed)}] (with an EoS "
+                "that has charges, e.g. eos.type: lattice) to evolve them"
+            )
 
 
 def complete_shear_stress(spatial: FloatArray, u: FloatArray) -> FloatArray:
@@ -244,6 +274,9 @@ def cells_to_particles(
     bulk = None
     if cells.bulk_pressure is not None:
         bulk = np.concatenate([cells.bulk_pressure[keep], np.zeros(n_buffer)])
+    charges = None
+    if cells.charges is not None:
+        charges = np.concatenate([cells.charges[keep], np.zeros((n_buffer, 3))], axis=0)
 
     grid_total = float(np.sum(values) * volume)
     kept_total = float(np.sum(values[keep]) * volume)
@@ -261,7 +294,28 @@ def cells_to_particles(
             "initial_conditions.energy_cutoff"
             + (" or initial_conditions.buffer.energy_density" if n_buffer else ""),
         )
+    charge_totals: dict[str, float] = {}
+    if cells.charges is not None:
+        # Each net charge: the particles carry the kept cells' charge; what the cutoff drops is
+        # measured against the grid's total |charge| (a net charge may vanish: ICCING's pairs).
+        for column, name in enumerate("BSQ"):
+            grid_q = cells.charges[:, column]
+            scale = float(np.sum(np.abs(grid_q)) * volume)
+            if scale == 0.0:
+                continue
+            dropped = float(np.sum(grid_q[~keep]) * volume)
+            charge_totals[f"charge_{name}_grid"] = float(np.sum(grid_q) * volume)
+            charge_totals[f"charge_{name}_particles"] = float(np.sum(grid_q[keep]) * volume)
+            if abs(dropped) > tolerance * scale:
+                raise file_error(
+                    source,
+                    f"the particles do not reproduce the grid's net charge {name} to {tolerance:g} of its "
+                    f"sum |rho{name}| dV = {scale:.6g}: the cells below energy_cutoff = {cutoff:.6g} carry "
+                    f"{dropped:.6g} of it (net {name} {charge_totals[f'charge_{name}_grid']:.6g} over the grid); "
+                    "lower initial_conditions.energy_cutoff",
+                )
     totals = {
+        **charge_totals,
         "grid": grid_total,
         "kept": kept_total,
         "buffer": buffer_total,
@@ -281,6 +335,8 @@ def cells_to_particles(
         values=particle_values,
         shear_stress=shear,
         bulk_pressure=bulk,
+        charge_field=None if charges is None else "charge_density",
+        charges=charges,
         buffer=mask,
         totals=totals,
         source=source,

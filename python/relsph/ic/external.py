@@ -168,6 +168,7 @@ def free_streamed_grid(cfg: Any) -> ExternalInitialState:
         field=grid.field,
         values=np.asarray(grid.values, dtype=np.float64).ravel(),
         u=np.stack([np.asarray(v, dtype=np.float64).ravel() for v in grid.velocities], axis=1),
+        charges=None if grid.charges is None else grid.charges.reshape(-1, 3),
     )
     return cells_to_particles(
         free_stream_lattice(cells, **_free_streaming_arguments(cfg)), float(ic.energy_cutoff), BufferSpec()

@@ -144,6 +144,12 @@ def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArra
     from .cells import CellData, file_error
 
     source = cells.source
+    if cells.charges is not None:
+        raise InitialConditionError(
+            f"relsph: initial_conditions.free_streaming: {source}: the grid has charge densities (rhoB, rhoS, "
+            "rhoQ); free streaming here carries T^{mu nu} only: leave free_streaming out to start the "
+            "hydro from the file at tau0 (charges evolved by hydro.charges)"
+        )
     if tuple(cells.axes) != ("x", "y"):
         raise InitialConditionError(
             f"relsph: initial_conditions.free_streaming: {source}: free streaming is (2+1)D (x, y "

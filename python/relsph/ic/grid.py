@@ -19,6 +19,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from .cells import CHARGES, charge_densities
 from .state import FloatArray, Geometry, InitialConditionError, InitialState, geometry
 
 #: Fields a grid file may carry, with their units (for messages and docs).
@@ -28,7 +29,6 @@ GRID_FIELDS: dict[str, str] = {"energy_density": "GeV/fm^3", "entropy_density": 
 _ALL_AXES = ("x", "y", "z", "eta")
 _ALL_VELOCITIES = ("ux", "uy", "uz", "ueta")
 #: Conserved-charge densities (1/fm^3): read and rejected when non-zero (none is evolved yet).
-_CHARGES = ("rhoB", "rhoS", "rhoQ")
 #: Initial viscous data, read by ``type: grid3d`` (``read_grid(..., viscous=True)``) only.
 _VISCOUS = ("shear_stress", "bulk_pressure")
 #: Relative tolerance on the uniformity of an axis (float32-written axes pass).
@@ -49,6 +49,8 @@ class Grid:
     #: initial viscous stresses (read with ``viscous=True``): shape + (10,) and shape, GeV/fm^3
     shear_stress: Optional[FloatArray] = None
     bulk_pressure: Optional[FloatArray] = None
+    #: rest-frame charge densities n_B, n_S, n_Q [1/fm^3], shape + (3,); None where the file has none
+    charges: Optional[FloatArray] = None
 
     @property
     def cell_volume(self) -> float:
@@ -153,7 +155,8 @@ def read_grid(
         Also read the optional initial ``shear_stress`` (shape + (10,), the output layout) and
         ``bulk_pressure`` (GeV/fm^3); without it their presence is an error (never dropped).
 
-    Charge densities ``rhoB``, ``rhoS``, ``rhoQ`` are read and must be zero everywhere.
+    Charge densities ``rhoB``, ``rhoS``, ``rhoQ`` (rest frame, 1/fm^3) are read into
+    ``Grid.charges`` (None where absent or zero everywhere).
     """
     path = Path(path)
     geo = geometry(dimension, coordinates)
@@ -253,17 +256,9 @@ def read_grid(
             field_array(name, "velocity") if name in reader else np.zeros(shape)
             for name in geo.velocities
         )
-        for name in _CHARGES:
-            if name in reader:
-                charge = field_array(name, "charge density, 1/fm^3")
-                nonzero = charge != 0.0
-                if np.any(nonzero):
-                    flat = int(np.argmax(nonzero))
-                    raise fail(
-                        f"dataset '{name}' has {int(nonzero.sum())} non-zero entries (first "
-                        f"{charge.flat[flat]:.6g} at index {_index(flat, shape)}): conserved charges "
-                        "(rhoB, rhoS, rhoQ) are not supported yet -- relsph evolves no charge currents"
-                    )
+        charge_columns = {name: field_array(name, "charge density, 1/fm^3") for name in CHARGES if name in reader}
+        flat_charges = charge_densities(charge_columns)
+        charges = None if flat_charges is None else flat_charges.reshape(shape + (3,))
         shear_stress = bulk_pressure = None
         present = [name for name in _VISCOUS if name in reader]
         if present and not viscous:
@@ -290,7 +285,7 @@ def read_grid(
             bulk_pressure = field_array("bulk_pressure", "GeV/fm^3")
 
     return Grid(
-        geo, tuple(axes), tuple(spacing), field, values, velocities, shear_stress, bulk_pressure
+        geo, tuple(axes), tuple(spacing), field, values, velocities, shear_stress, bulk_pressure, charges
     )
 
 
@@ -309,12 +304,15 @@ def grid_to_particles(grid: Grid, cutoff: float = 0.0, source: str = "grid") -> 
             f"energy_cutoff = {cutoff:.6g} (largest value {float(grid.values.max()):.6g})"
         )
     mesh = np.meshgrid(*grid.axes, indexing="ij")
+    charges = None if grid.charges is None else grid.charges[keep]
     return InitialState(
         position=np.stack([m[keep] for m in mesh], axis=1),
         u=np.stack([v[keep] for v in grid.velocities], axis=1),
         cell_volume=np.full(n, grid.cell_volume),
         field=grid.field,
         values=grid.values[keep],
+        charge_field=None if charges is None else "charge_density",
+        charges=charges,
     )
 
 

@@ -7,7 +7,8 @@ axes ``x``, ``y``, ``eta``, ``energy_density`` or ``entropy_density``, optional 
 - ``shear_stress`` (nx, ny, neta, 10), GeV/fm^3, in the output layout (orthonormal Milne
   tetrad: tautau, taux, tauy, taueta, xx, xy, xeta, yy, yeta, etaeta with the tau factors),
 - ``bulk_pressure`` (nx, ny, neta), GeV/fm^3,
-- ``rhoB``, ``rhoS``, ``rhoQ`` (nx, ny, neta), 1/fm^3: must be zero (charges are not evolved).
+- ``rhoB``, ``rhoS``, ``rhoQ`` (nx, ny, neta), 1/fm^3: rest-frame charge densities, evolved where
+  ``hydro.charges`` lists them (a non-zero one it does not list is an error).
 
 Cells become particles with the cutoff, the optional buffer and the total check of
 :mod:`relsph.ic.cells`.
@@ -33,6 +34,7 @@ def grid_cells(grid: Grid, source: str) -> CellData:
     index = np.stack([m.ravel() for m in mesh], axis=1).astype(np.int64)
     shear = None if grid.shear_stress is None else grid.shear_stress.reshape(-1, 10)
     bulk = None if grid.bulk_pressure is None else grid.bulk_pressure.ravel()
+    charges = None if grid.charges is None else grid.charges.reshape(-1, 3)
     return CellData(
         source=source,
         axes=grid.geometry.axes,
@@ -44,6 +46,7 @@ def grid_cells(grid: Grid, source: str) -> CellData:
         u=np.stack([v.ravel() for v in grid.velocities], axis=1),
         shear_stress=shear,
         bulk_pressure=bulk,
+        charges=charges,
     )
 
 
