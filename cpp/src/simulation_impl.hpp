@@ -1574,6 +1574,11 @@ class Simulation final : public SimulationBase {
 #pragma omp parallel for schedule(static) reduction(min : bad) if (n > kParallelMin)
     for (Index a = 0; a < n; ++a) {
       if (dead_particles_.is_dead(a)) continue;  // zero_rates() cleared its currents' rates
+      if (knudsen_cut_.is_ideal(a)) {  // ideal fluid (hydro.max_knudsen): its currents stay zero
+        for (int X = 0; X < 3; ++X)
+          for (int k = 0; k < D; ++k) L.diffusion_current(dydt, X, k)[a] = 0.0;
+        continue;
+      }
       double kappa[3][3], tau_V;
       const double T = P.temperature[a];
       diffusion_coefficients(diffusion_transport_, T, kappa, tau_V);
@@ -2290,7 +2295,7 @@ class Simulation final : public SimulationBase {
     if constexpr (Charged)
       if (diffusion_)
         for (Index a = 0; a < n; ++a)
-          if (!dead_particles_.is_dead(a)) relax = std::min(relax, diffusion_relaxation_time_of(a));
+          if (!dead_particles_.is_dead(a) && !knudsen_cut_.is_ideal(a)) relax = std::min(relax, diffusion_relaxation_time_of(a));
     StepLimits lim;
     lim.length = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) lim.length = std::min(lim.length, k == kEta ? tau_ * settings_.sph.h_eta : settings_.sph.h);

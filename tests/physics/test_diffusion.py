@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,7 @@ from relsph import _core
 from relsph.config import ConfigError, config_from_dict
 from relsph.eos import make_eos
 
+ROOT = Path(__file__).resolve().parents[2]
 HBARC = 0.1973269804
 C_EOS = 4.6332309550
 
@@ -197,3 +199,71 @@ def test_config_errors() -> None:
     s.hydro.diffusion.model = "constant"
     with pytest.raises(_core.EngineError, match=r"hydro\.diffusion needs conserved charges"):
         _core.Simulation(s)
+
+
+def test_knudsen_cut_with_diffusion_keeps_charge_energy_and_momentum(tmp_path: Any) -> None:
+    """The Knudsen cut (docs/physics.md §4.7) with diffusion currents: every particle of the
+    ICCING-format event (tests/scenes.py, B, S, Q of both signs) with random velocities cut
+    (max_knudsen 1e-3) at the first stage of one 1e-6 fm/c step from its Navier-Stokes start:
+    V = pi = 0 after it, each net charge unchanged, energy + work and momentum as by the step
+    without the cut (the cut of particles carrying currents: the Gubser test below). Measured: 851
+    of 854 ideal (3 edge particles at T ~ 30 MeV whose T^{tau mu} and charges have no ideal state on
+    their rung stay viscous)."""
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+    from scenes import iccing_event
+
+    cfg = {
+        "dimension": 2, "coordinates": "milne", "threads": 1,
+        "initial_conditions": {"type": "ccake", "file": str(iccing_event(tmp_path)), "tau0": 0.6, "energy_cutoff": 1e-7},
+        "eos": {"type": "lattice"}, "time": {"tau_end": 1.0, "dt": 1e-6}, "sph": {"adaptive_h": {"enabled": False}},
+        "hydro": {"charges": ["B", "S", "Q"], "shear": {"model": "constant", "eta_over_s": 0.2}, "max_knudsen": 1e-3,
+                  "diffusion": {"model": "constant", "kappa_over_T2": 0.3}},
+    }  # fmt: skip
+    c = config_from_dict(cfg)
+    state = build_initial_conditions(c)
+    sim = make_engine(c)
+    u = 0.3 * (np.random.default_rng(3).random(state.u.shape) - 0.5)
+    sim.initialise(state.position, u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
+    before, start = sim.conservation(), sim.snapshot()
+    sim.advance(0.6 + 1e-6, 1)
+    after, end = sim.conservation(), sim.snapshot()
+    n = state.n_particles
+    ideal = end["knudsen_ideal"] == 1
+    assert sim.knudsen_cuts == n and ideal.sum() >= 0.99 * n
+    assert np.all(end["diffusion_current"][ideal] == 0.0) and np.all(end["shear_stress"][ideal] == 0.0)
+    q0, q1 = np.asarray(before["charges"]), np.asarray(after["charges"])
+    assert np.all(np.abs(q1 - q0) <= 1e-13 * np.abs(state.charges).sum(axis=0) * 0.16)
+    energy = [t["energy"] + t["longitudinal_work"] for t in (before, after)]
+    assert abs(energy[1] / energy[0] - 1) < 1e-12
+    assert np.linalg.norm(np.asarray(after["momentum"]) - np.asarray(before["momentum"])) / energy[0] < 1e-13
+
+
+def test_fine_charged_gubser_with_diffusion_runs_with_the_knudsen_cut(run_hydro: Any, tmp_path: Any) -> None:
+    """input/gubser_charges.yaml at spacing 0.035 (h 0.07) with diffusion (kappa/T^2 0.3): the
+    corner particles of the square grid, beyond the gradient expansion, are ideal fluid by the
+    Knudsen cut, now also with diffusion (their currents zero). Measured: 55 steps, energy + work
+    7.7e-6, B 1.4e-14, 196 cuts, 100 particles ideal at tau = 2; without the cut (max_knudsen null)
+    "non-positive entropy of particle 81223 at tau = 1.90126 fm/c" (it was not applied with
+    diffusion before)."""
+    import yaml
+
+    from hydro_run import run_config
+    from relsph.run import RunError
+
+    cfg = yaml.safe_load((ROOT / "input" / "gubser_charges.yaml").read_text(encoding="utf-8"))
+    cfg["initial_conditions"]["spacing"], cfg["sph"]["h"] = 0.035, 0.07
+    cfg["hydro"]["diffusion"] = {"model": "constant", "kappa_over_T2": 0.3}
+    cfg["threads"] = 1
+    cfg["output"] = {"times": [2.0], "progress": "off"}
+    run = run_hydro(cfg, "fine")
+    assert run.result.status == "ok" and run.result.knudsen_cuts > 0
+    assert run.energy_drift() < 1e-4
+    q = run.conservation["charges"]
+    assert abs(q[-1][0] - q[0][0]) <= 1e-12 * abs(q[0][0])
+    last = run.snapshots[-1][1]
+    ideal = last["knudsen_ideal"] == 1
+    assert ideal.any() and np.all(last["diffusion_current"][ideal] == 0.0)
+    cfg["hydro"]["max_knudsen"] = None
+    with pytest.raises(RunError, match=r"non-positive entropy of particle 81223 at tau = 1\.9012\d* fm/c"):
+        run_config(cfg, tmp_path / "no_cut.h5")

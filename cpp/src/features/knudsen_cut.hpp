@@ -12,7 +12,9 @@
 /// fallen below max_knudsen / 2. Where Kn >> 1 (a light particle in near-vacuum accelerated by
 /// heavy neighbours: Kn ~ 1e7) the relaxation equations cannot follow the flow at any step the
 /// run could afford, and the first-order stresses they aim for are meaningless.
-/// Not applied with charge diffusion (whose currents are part of the state); a particle a source
+/// With charge diffusion the relaxation time includes tau_V and an ideal particle's currents are
+/// zero (its charge per weight C, the conserved one, is kept: its rest-frame n is C sigma*/(J gamma)
+/// at the new gamma); it still exchanges charge with its neighbours' currents. A particle a source
 /// deposits into stays viscous (made ideal under the deposit of a spent jet, a particle's velocity
 /// became non-finite; likely cause: a light-like deposit into ideal fluid drives |T^{tau i}| to
 /// T^{tau tau}); on the EoS ladder the ideal state is solved on the particle's own rung.
@@ -68,7 +70,7 @@ class KnudsenCut {
       return false;
     } else {
       const double K = sim.settings_.hydro.max_knudsen;
-      if (!(K > 0.0) || sim.diffusion_) return false;
+      if (!(K > 0.0)) return false;
       const Index n = sim.particles_.size();
       ideal_.resize(static_cast<std::size_t>(n), 0);
       const StateLayout& L = sim.particles_.layout;
@@ -88,6 +90,8 @@ class KnudsenCut {
         double relax = 0.0;
         if (sim.shear_on_) relax = std::max(relax, sim.particles_.tau_pi[a]);
         if (sim.bulk_on_) relax = std::max(relax, sim.particles_.tau_Pi[a]);
+        if constexpr (Charged)
+          if (sim.diffusion_) relax = std::max(relax, sim.diffusion_relaxation_time_of(a));
         const double kn = relax * sim.deformation_rate_of(a, true);
         std::uint8_t& flag = ideal_[static_cast<std::size_t>(a)];
         if (!flag && kn > K) {
@@ -99,6 +103,10 @@ class KnudsenCut {
         if (!flag) continue;
         bool stressed = L.bulk(y)[a] != 0.0;
         for (int q = 0; q < kShear; ++q) stressed = stressed || L.shear(y, q)[a] != 0.0;
+        if constexpr (Charged)
+          if (sim.diffusion_)
+            for (int X = 0; X < 3; ++X)
+              for (int k = 0; k < D; ++k) stressed = stressed || L.diffusion_current(y, X, k)[a] != 0.0;
         if (stressed) {
           if (make_ideal(sim, y, tau, a)) changed = true;
           else flag = 0;  // no ideal state of its T^{tau mu}: it stays viscous
@@ -119,7 +127,8 @@ class KnudsenCut {
 
  private:
   /// Replaces particle a's state by the ideal one of the same T^{00}, T^{0i} (tetrad) and lab
-  /// charge densities: pi = Pi = 0, new u and specific entropy. sigma* (positions) is unchanged,
+  /// charge densities: pi = Pi = 0 (and V = 0: the state's charge per weight C includes J V^0/sigma*,
+  /// so the lab density C sigma*/J is kept), new u and specific entropy. sigma* (positions) is unchanged,
   /// so the particle's energy nu T^{00}/(sigma* ...) and momentum are kept exactly up to the
   /// root finder's tolerance.
   bool make_ideal(Sim& sim, double* y, double tau, Index a) {
@@ -176,6 +185,10 @@ class KnudsenCut {
     for (int k = 0; k < D; ++k) L.u(y, k)[a] = M > 0.0 ? gamma * v * Mvec[k] / M : 0.0;
     for (int q = 0; q < kShear; ++q) L.shear(y, q)[a] = 0.0;
     L.bulk(y)[a] = 0.0;
+    if constexpr (Charged)
+      if (sim.diffusion_)
+        for (int X = 0; X < 3; ++X)
+          for (int k = 0; k < D; ++k) L.diffusion_current(y, X, k)[a] = 0.0;
     L.specific_entropy(y)[a] = s_new * gamma / lab;  // S = s / sigma, sigma = sigma*/(J gamma)
     return true;
   }
