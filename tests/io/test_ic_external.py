@@ -419,15 +419,6 @@ def test_a_charge_the_run_does_not_evolve_is_an_error(tmp_path: Path) -> None:
         build_initial_conditions(config_from_dict({**cfg, "eos": {"type": "conformal"}, "hydro": {}}))
 
 
-def test_iccing_charges_with_free_streaming_are_an_error(tmp_path: Path) -> None:
-    path, _ = _iccing_with_charges(tmp_path, np.random.default_rng(8))
-    cfg = {"dimension": 2, "coordinates": "milne", "eos": {"type": "lattice"}, "hydro": {"charges": ["B", "S", "Q"]},
-           "initial_conditions": {"type": "ccake", "file": str(path), "energy_cutoff": 0.0, "free_streaming": {"tau_fs": 0.5}}}
-    with pytest.raises(InitialConditionError, match=r"free_streaming: .*iccing\.dat: the grid has charge densities \(rhoB, rhoS, rhoQ\); "
-                       r"free streaming here carries T\^\{mu nu\} only"):
-        build_initial_conditions(config_from_dict(cfg))
-
-
 def test_ccake_charges_and_diffusion_columns(tmp_path: Path) -> None:
     """CCAKE's 17 columns: rhoB, rhoS, rhoQ are read; its 12 diffusion columns must be zero (not read)."""
     cells = ccake_rows(2, np.random.default_rng(3))

@@ -168,3 +168,55 @@ def test_bad_free_streaming_is_one_line(tmp_path: Path, ic: dict[str, Any], mess
         build_initial_conditions(cfg)
     text = str(err.value)
     assert "\n" not in text and text.startswith("relsph: ")
+
+
+@pytest.mark.parametrize("tau", [0.5, 1.0])
+def test_charges_stream_with_the_gaussian_closed_form(tau: float) -> None:
+    """Charge profiles dN/deta d^2x at tau = 0+ stream with the same massless particles: N^tau =
+    (n0 amplitude/tau) exp(-(r^2+tau^2)/2 sigma^2) I0(r tau/sigma^2) for a Gaussian (the T^{tau tau}
+    average), and the particles carry n = N^tau/u^tau (u of the energy's Landau frame). B: 0.1 x
+    the energy's Gaussian; S: a negative Gaussian at x = 0.7 fm; Q: none. Bilinear interpolation
+    (streamed_density): n within 2e-4 of the peak of the closed form (cubic splines: 1e-4 for e), each
+    net charge kept: tau sum N^tau = sum n0 (exactly on a grid that holds the circle; here to the
+    2e-7 (tau 0.5) and 1.3e-6 (tau 1) of the tail that streams off the grid)."""
+    X, Y = np.meshgrid(centres(), centres())
+    charges = np.stack([0.1 * gaussian(), -0.05 * gaussian(0.7), np.zeros((N, N))], axis=-1)
+    fs = free_stream(gaussian(), HALF, tau, conformal, charges=charges)
+    u_tau = np.sqrt(1.0 + np.sum(fs.u**2, axis=-1))
+
+    def lab(r: np.ndarray, amplitude: float) -> np.ndarray:
+        z = r * tau / SIGMA**2
+        return amplitude / AMPLITUDE * AMPLITUDE / tau * np.exp(-((r - tau) ** 2) / (2 * SIGMA**2)) * i0e(z)
+
+    r, r_s = np.hypot(X, Y), np.hypot(X - 0.7, Y)
+    inside = r < HALF - tau - 3 * STEP
+    nB = lab(r, 0.1 * AMPLITUDE) / u_tau
+    nS = -lab(r_s, 0.05 * AMPLITUDE) / u_tau
+    assert np.max(np.abs(fs.charges[..., 0] - nB)[inside]) < 2e-4 * nB.max()
+    assert np.max(np.abs(fs.charges[..., 1] - nS)[inside]) < 2e-4 * np.abs(nS).max()
+    assert np.all(fs.charges[..., 2] == 0.0)
+    for X_, n0 in ((0, charges[..., 0]), (1, charges[..., 1])):
+        N_tau = fs.charges[..., X_] * u_tau
+        # (the tail beyond the grid edge, as for the energy above)
+        assert tau * N_tau.sum() == pytest.approx(n0.sum(), rel=5e-6)
+
+
+def test_iccing_file_with_charges_free_streams(tmp_path: Path) -> None:
+    """An ICCING file with B, S, Q densities of both signs (tests/scenes.py iccing_event, read as
+    dE/deta d^2x and dN/deta d^2x at tau = 0+) free-streamed to 0.5 fm/c: the particles' lab
+    charges tau0 n u^tau V reproduce each net charge of the file to the 1e-3 of its sum |rho| dV
+    that the cutoff may drop (measured: at most 1.8e-5, the charge in cells whose e fell below
+    energy_cutoff)."""
+    from scenes import iccing_event
+
+    path = iccing_event(tmp_path)
+    rows = np.loadtxt(path, skiprows=1)
+    cfg = {"dimension": 2, "coordinates": "milne", "eos": {"type": "lattice"}, "hydro": {"charges": ["B", "S", "Q"]},
+           "initial_conditions": {"type": "ccake", "file": str(path), "energy_cutoff": 1e-6, "free_streaming": {"tau_fs": 0.5}}}
+    state = build_initial_conditions(config_from_dict(cfg))
+    assert state.charge_field == "charge_density" and state.shear_stress is not None
+    u_tau = np.sqrt(1.0 + np.sum(state.u**2, axis=1))
+    for X in range(3):
+        total = 0.5 * np.sum(state.charges[:, X] * u_tau * state.cell_volume)
+        scale = np.sum(np.abs(rows[:, 3 + X])) * 0.16
+        assert abs(total - np.sum(rows[:, 3 + X]) * 0.16) < 1e-4 * scale

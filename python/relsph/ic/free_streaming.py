@@ -14,6 +14,13 @@ completes the tensor with pi^{eta eta} = -(e/3) (from T^{eta eta} = 0), takes th
 Pi = e/3 - P_eq(e) with the run's equation of state (zero for a conformal EoS, non-zero for the
 lattice EoS) and returns the cells (e, u^x, u^y, pi^{mu nu} in the engine's tetrad layout, Pi).
 The closed form for a Gaussian profile is in docs/initial_conditions.md ("Free streaming").
+
+Conserved charges stream with the same massless particles: a profile n0 = dN_X/(deta d^2x) at
+tau = 0+ [1/fm^2] gives the current N^mu(tau, x) = (1/tau) <p^mu n0(x - tau p_hat)>_phi, the
+same angular average as T^{tau tau} (:func:`streamed_density`, bilinear interpolation, which keeps
+each net charge exactly). The particles carry n = N^tau/u^tau in the Landau frame of T^{mu nu}: the lab density N^tau is
+kept (each net charge exactly), the diffusion current N^mu - n u^mu is not (the hydro's currents
+start at zero).
 """
 
 from __future__ import annotations
@@ -48,6 +55,8 @@ class FreeStreamed:
     shear_stress: FloatArray
     bulk_pressure: FloatArray
     Tuv: FloatArray
+    #: rest-frame n_B, n_S, n_Q [1/fm^3] (..., 3) carried by the particles (N^tau/u^tau), or None
+    charges: FloatArray | None = None
 
 
 def equilibrium_pressure(eos_cfg: Any) -> Callable[[FloatArray], FloatArray]:
@@ -89,11 +98,13 @@ def free_stream(
     tau_fs: float,
     pressure: Callable[[FloatArray], FloatArray],
     source: str = "grid",
+    charges: FloatArray | None = None,
 ) -> FreeStreamed:
     """Free-stream ``profile[iy, ix]`` = dE/(deta d^2x) at tau = 0+ [GeV/fm^2] on the square
     grid of cells of side ``2 half_width / N`` centred on the origin (``half_width`` is the outer
     edge of the outermost cell, TRENTo's N step / 2) to ``tau_fs`` [fm/c]; Landau matching with
-    ``pressure`` = P_eq(e) for the bulk pressure."""
+    ``pressure`` = P_eq(e) for the bulk pressure. ``charges[iy, ix, X]`` = dN_X/(deta d^2x) at
+    tau = 0+ [1/fm^2] (X = B, S, Q) stream along and are matched as n = N^tau/u^tau."""
     if not (np.isfinite(tau_fs) and tau_fs > 0.0):
         raise InitialConditionError(
             f"relsph: initial_conditions.free_streaming.tau_fs: must be a number > 0 fm/c, got {tau_fs!r}"
@@ -129,12 +140,70 @@ def free_stream(
     shear[empty] = 0.0
     bulk = np.where(empty, 0.0, bulk)
     u = np.where(empty[..., None], 0.0, umu[..., 1:3])
-    return FreeStreamed(float(tau_fs), e, u, shear, bulk, np.asarray(fs.Tuv(), dtype=np.float64))
+    rest_charges = None
+    if charges is not None:
+        u_tau = np.sqrt(1.0 + np.sum(u * u, axis=-1))
+        rest_charges = np.zeros(e.shape + (3,))
+        for X in range(3):
+            lab = streamed_density(np.asarray(charges[..., X], dtype=np.float64), 2.0 * half_width / profile.shape[0], tau_fs)
+            rest_charges[..., X] = lab / u_tau  # (where e = 0, u = 0: the cutoff's charge check sees it)
+    return FreeStreamed(float(tau_fs), e, u, shear, bulk, np.asarray(fs.Tuv(), dtype=np.float64), rest_charges)
+
+
+def _cubic_convolution_weights(t: float) -> tuple[float, float, float, float]:
+    """Keys' cubic convolution weights (a = -1/2; Keys, IEEE Trans. ASSP 29, 1153 (1981), Eq. (15))
+    of the grid points at offsets -1, 0, 1, 2 for a point at fraction t in [0, 1) between 0 and 1:
+    they sum to one for every t and reproduce quadratics (third-order accurate)."""
+    def w(d: float) -> float:
+        d = abs(d)
+        return 1.5 * d**3 - 2.5 * d**2 + 1.0 if d <= 1.0 else -0.5 * d**3 + 2.5 * d**2 - 4.0 * d + 2.0 if d < 2.0 else 0.0
+    return w(1.0 + t), w(t), w(1.0 - t), w(2.0 - t)
+
+
+def streamed_density(profile: FloatArray, step: float, tau: float) -> FloatArray:
+    """N^tau(tau, x) = (1/tau) <n0(x - tau n_phi)>_phi of a density profile ``profile[iy, ix]`` =
+    dN/(deta d^2x) at tau = 0+ [1/fm^2] on a grid of ``step`` [fm], any sign, zero outside the grid.
+    Every cell is shifted by the same tau n_phi, so with a cubic convolution interpolation (weights
+    that sum to one, :func:`_cubic_convolution_weights`) each shifted copy is 16 integer-shifted
+    copies with fixed weights, and the sum over the grid -- the net charge tau sum N^tau = sum n0
+    -- is kept exactly while the circle stays inside the grid (the freestream package's cubic
+    splines, clipped at zero, are meant for energy and do not keep a signed charge). The angle
+    average is the trapezoid rule on points about a quarter cell apart on the circle."""
+    profile = np.asarray(profile, dtype=np.float64)
+    ny, nx = profile.shape
+    points = max(64, int(np.ceil(2.0 * np.pi * tau / step * 4.0)))
+    out = np.zeros_like(profile)
+
+    def shifted(a: int, b: int) -> FloatArray:
+        """S[iy, ix] = profile[iy - b, ix - a], zero where that lies outside."""
+        res = np.zeros_like(profile)
+        if abs(a) >= nx or abs(b) >= ny:
+            return res
+        res[max(b, 0):ny + min(b, 0), max(a, 0):nx + min(a, 0)] = profile[max(-b, 0):ny - max(b, 0), max(-a, 0):nx - max(a, 0)]
+        return res
+
+    for phi in np.arange(points) * (2.0 * np.pi / points):
+        # the source of cell (ix, iy) sits at (ix - dx, iy - dy) = (ix - fx - 1 + (1 - tx), ...)
+        dx, dy = tau * np.cos(phi) / step, tau * np.sin(phi) / step
+        fx, fy = int(np.floor(dx)), int(np.floor(dy))
+        wx = _cubic_convolution_weights(1.0 - (dx - fx)) if dx > fx else (0.0, 1.0, 0.0, 0.0)
+        wy = _cubic_convolution_weights(1.0 - (dy - fy)) if dy > fy else (0.0, 1.0, 0.0, 0.0)
+        # source index ix - dx = (ix - fx - 1) + t with t = 1 - (dx - fx): offsets -1..2 from ix - fx - 1
+        base_x = fx + 1 if dx > fx else fx
+        base_y = fy + 1 if dy > fy else fy
+        for i, weight_x in enumerate(wx):
+            if weight_x == 0.0:
+                continue
+            for j, weight_y in enumerate(wy):
+                if weight_y != 0.0:
+                    out += weight_x * weight_y * shifted(base_x - (i - 1), base_y - (j - 1))
+    return out / (points * tau)
 
 
 def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArray], FloatArray]) -> Any:
     """Free-stream the cells of any (x, y) lattice file (``type: file`` grids, ICCING files), values
-    = dE/(deta d^2x) at tau = 0+ [GeV/fm^2], to ``tau_fs`` and Landau-match them. The freestream
+    = dE/(deta d^2x) at tau = 0+ [GeV/fm^2] and charge densities dN/(deta d^2x) [1/fm^2], to
+    ``tau_fs`` and Landau-match them. The freestream
     package works on a square grid centred on x = y = 0, so the cells are placed on the smallest
     such grid of the file's step that holds them and every cell within tau_fs + 2 steps of them
     (no energy streams off it); the result is a :class:`relsph.ic.cells.CellData` over that whole
@@ -144,12 +213,6 @@ def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArra
     from .cells import CellData, file_error
 
     source = cells.source
-    if cells.charges is not None:
-        raise InitialConditionError(
-            f"relsph: initial_conditions.free_streaming: {source}: the grid has charge densities (rhoB, rhoS, "
-            "rhoQ); free streaming here carries T^{mu nu} only: leave free_streaming out to start the "
-            "hydro from the file at tau0 (charges evolved by hydro.charges)"
-        )
     if tuple(cells.axes) != ("x", "y"):
         raise InitialConditionError(
             f"relsph: initial_conditions.free_streaming: {source}: free streaming is (2+1)D (x, y "
@@ -186,7 +249,11 @@ def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArra
     k = np.round(centres + reach).astype(np.int64)  # (ix, iy) on the centred grid
     profile = np.zeros((n, n))
     profile[k[:, 1], k[:, 0]] = np.asarray(cells.values, dtype=np.float64)
-    fs = free_stream(profile, 0.5 * n * step, tau_fs, pressure, source)
+    charge_profile = None
+    if cells.charges is not None:
+        charge_profile = np.zeros((n, n, 3))
+        charge_profile[k[:, 1], k[:, 0]] = np.asarray(cells.charges, dtype=np.float64)
+    fs = free_stream(profile, 0.5 * n * step, tau_fs, pressure, source, charge_profile)
     rows, cols = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     iy, ix = rows.ravel(), cols.ravel()
     return CellData(
@@ -200,4 +267,5 @@ def free_stream_lattice(cells: Any, tau_fs: float, pressure: Callable[[FloatArra
         u=fs.u[iy, ix],
         shear_stress=fs.shear_stress[iy, ix],
         bulk_pressure=fs.bulk_pressure[iy, ix],
+        charges=None if fs.charges is None else fs.charges[iy, ix],
     )
