@@ -205,6 +205,7 @@ void register_simulation(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("model", &DiffusionSettings::model)
       .def_readwrite("kappa_over_T2", &DiffusionSettings::kappa_over_T2)
+      .def_readwrite("kinetic_coefficient", &DiffusionSettings::kinetic_coefficient)
       .def_readwrite("tau_coefficient", &DiffusionSettings::tau_coefficient);
   py::class_<RegulatorSettings>(m, "RegulatorSettings", "Engine settings of hydro.regulator.")
       .def(py::init<>())

@@ -106,6 +106,8 @@ class Simulation final : public SimulationBase {
     for (int X = 0; X < 3; ++X)
       for (int Y = 0; Y < 3; ++Y) diffusion_transport_.kappa_over_T2[X][Y] = settings.hydro.diffusion.kappa_over_T2[3 * X + Y];
     diffusion_transport_.tau_coefficient = settings.hydro.diffusion.tau_coefficient;
+    diffusion_transport_.kinetic = settings.hydro.diffusion.model == "kinetic";
+    diffusion_transport_.kinetic_coefficient = settings.hydro.diffusion.kinetic_coefficient;
   }
 
   void initialise(Index n, const double* position, const double* u, const double* cell_volume,
@@ -1610,6 +1612,14 @@ class Simulation final : public SimulationBase {
         rhs[1 + X] = g * (sigma * L.specific_charge(dydt, X)[a] + rest_specific_charge(y, a, X, J) * dsigma);
       }
       const PressureDerivatives d = pressure_derivatives(*ceos_, T, mu);
+      if (diffusion_transport_.kinetic) {  // kappa_XX of the particle's own n_X, mu_X/T, chi_X, e + P
+        const double w = P.energy_density[a] + P.pressure[a];
+        for (int X = 0; X < 3; ++X)
+          for (int Y = 0; Y < 3; ++Y)
+            kappa[X][Y] = X != Y ? 0.0
+                                 : kinetic_kappa(diffusion_transport_.kinetic_coefficient, T,
+                                                 P.charge_density[static_cast<std::size_t>(X) * n + a], alpha[X], d.h[1 + X][1 + X], w);
+      }
       double H[4][4];
       for (int i = 0; i < 4; ++i)
         for (int j = 0; j < 4; ++j) H[i][j] = d.h[i][j];

@@ -759,12 +759,16 @@ class RegulatorConfig(_Section):
 
 
 class DiffusionConfig(_Section):
-    """Charge diffusion: tau_V D V_X + V_X = sum_Y kappa_XY nabla^mu(mu_Y/T), kappa = (kappa/T^2) T^2,
-    tau_V = tau_coefficient / T (covariant, first order in gradients; docs/config.md)."""
+    """Charge diffusion: tau_V D V_X + V_X = sum_Y kappa_XY nabla^mu(mu_Y/T), kappa = (kappa/T^2) T^2
+    (constant) or the kinetic ansatz (kinetic), tau_V = tau_coefficient / T (covariant, first order in
+    gradients; docs/config.md)."""
 
-    model: Literal["off", "constant"] = "off"
+    model: Literal["off", "constant", "kinetic"] = "off"
     kappa_over_T2: Union[float, list[list[float]]] = Field(
-        0.0, description="kappa/T^2: one number (the same for every charge, no cross terms) or a 3 x 3 matrix (B, S, Q)"
+        0.0, description="constant: kappa/T^2, one number (the same for every charge, no cross terms) or a 3 x 3 matrix (B, S, Q)"
+    )
+    kinetic_coefficient: float = Field(
+        0.4, gt=0, description="kinetic: C of kappa_X = (C/T) n_X [coth(mu_X/T)/3 - n_X T/(e + P)]"
     )
     tau_coefficient: float = Field(1.0, gt=0, description="tau_V = tau_coefficient / T")
 

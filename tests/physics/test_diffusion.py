@@ -30,9 +30,11 @@ C_EOS = 4.6332309550
 
 
 def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, milne: bool = False,
-                    velocity: float = 0.0, extent: tuple[float, float] = (-4.0, 4.0)) -> tuple[Any, Any]:
+                    velocity: float = 0.0, extent: tuple[float, float] = (-4.0, 4.0),
+                    kinetic: float | None = None) -> tuple[Any, Any]:
     """A 1D uniform medium at T = 0.3 GeV (moving at `velocity`) with a small baryon Gaussian,
-    mu_B/T = 0.01 exp(-x^2 / 2 w^2), w = 0.5 fm, and diffusion kappa/T^2, tau_V = C_tau/T."""
+    mu_B/T = 0.01 exp(-x^2 / 2 w^2), w = 0.5 fm, and diffusion kappa/T^2 (or the kinetic model
+    with C = `kinetic`), tau_V = C_tau/T."""
     s = _core.Settings()
     s.dimension = 1
     s.coordinates = "milne" if milne else "cartesian"
@@ -43,6 +45,8 @@ def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.
     s.hydro.diffusion.model = "constant"
     s.hydro.diffusion.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
     s.hydro.diffusion.tau_coefficient = C_tau
+    if kinetic is not None:
+        s.hydro.diffusion.model, s.hydro.diffusion.kinetic_coefficient = "kinetic", kinetic
     sim = _core.Simulation(s, make_eos("conformal"))
     x = np.arange(extent[0], extent[1] + 1e-9, dx)
     n = x.size
@@ -195,6 +199,11 @@ def test_config_errors() -> None:
         config_from_dict(diffusion_config(kappa_over_T2=[[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]))
     with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kappa_over_T2: must be >= 0"):
         config_from_dict(diffusion_config(kappa_over_T2=-1.0))
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion\.kinetic_coefficient"):
+        config_from_dict(diffusion_config(model="kinetic", kinetic_coefficient=0.0))
+    with pytest.raises(ConfigError, match=r"hydro\.diffusion\.model"):
+        config_from_dict(diffusion_config(model="linear"))
+    assert config_from_dict(diffusion_config(model="kinetic")).hydro.diffusion.kinetic_coefficient == 0.4
     s = _core.Settings()
     s.hydro.diffusion.model = "constant"
     with pytest.raises(_core.EngineError, match=r"hydro\.diffusion needs conserved charges"):
@@ -267,3 +276,29 @@ def test_fine_charged_gubser_with_diffusion_runs_with_the_knudsen_cut(run_hydro:
     cfg["hydro"]["max_knudsen"] = None
     with pytest.raises(RunError, match=r"non-positive entropy of particle 81223 at tau = 1\.9012\d* fm/c"):
         run_config(cfg, tmp_path / "no_cut.h5")
+
+
+def test_kinetic_model_spreads_with_D_C_over_3T() -> None:
+    """hydro.diffusion.model kinetic (transport.hpp kinetic_kappa): kappa = (C/T) n [coth(mu/T)/3 -
+    n T/(e + P)] -> C chi/3 at small mu/T, so D = kappa/(chi T) = C/(3T) whatever the EoS: the
+    Gaussian of the telegraph test above (mu_B/T <= 0.01) with C = 0.25, tau_V = 0.5/T spreads as
+    the telegraph equation with that D (the n T/(e+P) and mu^2 terms are ~1e-4 here)."""
+    s = _core.Settings()
+    assert s.hydro.diffusion.kinetic_coefficient == 0.4
+    T, t, C, C_tau = 0.3 / HBARC, 2.0, 0.25, 0.5
+    sim, _ = gaussian_medium(0.0, C_tau, kinetic=C)
+
+    def second_moment() -> float:
+        sn = sim.snapshot()
+        xx = sn["position"][:, 0]
+        m = np.abs(xx) < 3.0
+        q = (sn["volume"] * sn["charge_density"][:, 0])[m]
+        return float(np.sum(q * xx[m] ** 2) / np.sum(q))
+
+    c0, m0 = sim.conservation(), second_moment()
+    sim.advance(t)
+    c1, m1 = sim.conservation(), second_moment()
+    D, tau_V = C / (3 * T), C_tau / T
+    growth = 2 * D * (t - tau_V * (1 - math.exp(-t / tau_V)))
+    assert (m1 - m0) / growth - 1 == pytest.approx(0.0, abs=3e-3)  # measured 1.3e-4
+    assert c1["charges"][0] == pytest.approx(c0["charges"][0], rel=1e-13)

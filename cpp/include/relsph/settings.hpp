@@ -97,8 +97,9 @@ struct BulkSettings {  ///< transport.hpp
 
 /// Charge diffusion (charged runs): V_X relaxes to kappa grad(mu/T) (transport.hpp).
 struct DiffusionSettings {
-  std::string model = "off";  ///< off | constant
-  std::vector<double> kappa_over_T2 = std::vector<double>(9, 0.0);  ///< 3 x 3, row-major, order B, S, Q
+  std::string model = "off";  ///< off | constant | kinetic
+  std::vector<double> kappa_over_T2 = std::vector<double>(9, 0.0);  ///< 3 x 3, row-major, order B, S, Q (constant)
+  double kinetic_coefficient = 0.4;                                 ///< C of the kinetic model (transport.hpp)
   double tau_coefficient = 1.0;                                     ///< tau_V = C_V / T
   bool on() const { return model != "off"; }
 };

@@ -120,7 +120,22 @@ inline TransportCoefficients transport_coefficients(const TransportSettings& t, 
 struct DiffusionTransport {
   double kappa_over_T2[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   double tau_coefficient = 1.0;  ///< C_V
+  bool kinetic = false;          ///< hydro.diffusion.model kinetic: kappa_XX from kinetic_kappa
+  double kinetic_coefficient = 0.4;  ///< C of kinetic_kappa
 };
+
+/// The kinetic-theory ansatz for a charge's diffusion coefficient (Denicol, Gale, Jeon, Monnai,
+/// Schenke, Shen, PRC 98, 034916 (2018); docs/physics.md §4.4), one charge, no cross terms:
+///   kappa = (C/T) n [coth(alpha)/3 - n T/(e + P)],   alpha = mu/T,
+/// [1/fm^2] with T [1/fm], n [1/fm^3], w = e + P [1/fm^4]. kappa ~ n coth(alpha) ~ chi T is
+/// proportional to the susceptibility chi = dn/dmu, so D = kappa/chi stays finite where a
+/// charge's carriers are Boltzmann-suppressed (baryons in a cold hadron gas), unlike a constant
+/// kappa/T^2. At alpha -> 0, n coth(alpha) -> chi T (1 + alpha^2/3). Not negative (the bracket of
+/// a massless Boltzmann gas is coth/3 - tanh/4 > 0; an EoS outside that is cut at 0).
+inline double kinetic_kappa(double C, double T, double n, double alpha, double chi, double w) {
+  const double n_coth = std::abs(alpha) > 1e-6 ? n / std::tanh(alpha) : chi * T * (1.0 + alpha * alpha / 3.0);
+  return std::max(0.0, (C / T) * (n_coth / 3.0 - n * n * T / w));
+}
 
 inline void diffusion_coefficients(const DiffusionTransport& d, double T, double (&kappa)[3][3], double& tau_V) {
   const double T2 = T * T;
