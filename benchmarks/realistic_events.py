@@ -52,16 +52,7 @@ def iccing_config(folder: Path) -> dict:
     spec = importlib.util.spec_from_file_location("test_scenes", ROOT / "tests" / "scenes.py")
     test_scenes = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(test_scenes)
-    path = test_scenes.iccing_event(folder, seed=1, step=0.2)
-    return {
-        "dimension": 2, "coordinates": "milne", "threads": 1,
-        "initial_conditions": {"type": "ccake", "file": str(path), "tau0": 0.6, "energy_cutoff": 1e-7},
-        "eos": {"type": "lattice"},
-        "hydro": {"charges": ["B", "S", "Q"], "shear": {"model": "constant", "eta_over_s": 0.2}},
-        "freezeout": {"temperature": 0.15, "stop_when_frozen": True},
-        "time": {"tau_end": 30.0},
-        "output": {"times": [2.0], "progress": "off"},
-    }  # fmt: skip
+    return test_scenes.iccing_config(test_scenes.iccing_event(folder, seed=1, step=0.2))
 
 
 def measure(cfg: dict, out: Path) -> dict:

@@ -118,3 +118,17 @@ def iccing_event(tmp_path: Path, seed: int = 1, step: float = 0.4, half_width: f
     text = [f"0 {step} {step} 0 {axis[0]} {axis[0]}"] + [" ".join(f"{v:.10e}" for v in r) for r in rows]
     path.write_text("\n".join(text) + "\n", encoding="utf-8")
     return path
+
+
+def iccing_config(path: Path) -> dict[str, Any]:
+    """An ICCING-format file run as a user would: viscous (eta/s 0.2), lattice EoS, hydro.charges
+    B, S, Q, to freeze-out at 0.15 GeV, every other key at its default (one thread)."""
+    return {
+        "dimension": 2, "coordinates": "milne", "threads": 1,
+        "initial_conditions": {"type": "ccake", "file": str(path), "tau0": 0.6, "energy_cutoff": 1e-7},
+        "eos": {"type": "lattice"},
+        "hydro": {"charges": ["B", "S", "Q"], "shear": {"model": "constant", "eta_over_s": 0.2}},
+        "freezeout": {"temperature": 0.15, "stop_when_frozen": True},
+        "time": {"tau_end": 30.0},
+        "output": {"times": [2.0], "progress": "off"},
+    }  # fmt: skip

@@ -59,8 +59,8 @@ def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.
 
 
 def gaussian_run(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.002, t_end: float = 2.0,
-                 milne: bool = False) -> tuple[Any, dict, dict, float, float]:
-    sim, s = gaussian_medium(kappa, C_tau, dx, dt, milne)
+                 milne: bool = False, kinetic: float | None = None) -> tuple[Any, dict, dict, float, float]:
+    sim, s = gaussian_medium(kappa, C_tau, dx, dt, milne, kinetic=kinetic)
 
     def second_moment() -> float:
         snap = sim.snapshot()
@@ -286,18 +286,7 @@ def test_kinetic_model_spreads_with_D_C_over_3T() -> None:
     s = _core.Settings()
     assert s.hydro.diffusion.kinetic_coefficient == 0.4
     T, t, C, C_tau = 0.3 / HBARC, 2.0, 0.25, 0.5
-    sim, _ = gaussian_medium(0.0, C_tau, kinetic=C)
-
-    def second_moment() -> float:
-        sn = sim.snapshot()
-        xx = sn["position"][:, 0]
-        m = np.abs(xx) < 3.0
-        q = (sn["volume"] * sn["charge_density"][:, 0])[m]
-        return float(np.sum(q * xx[m] ** 2) / np.sum(q))
-
-    c0, m0 = sim.conservation(), second_moment()
-    sim.advance(t)
-    c1, m1 = sim.conservation(), second_moment()
+    _, c0, c1, m0, m1 = gaussian_run(0.0, C_tau, t_end=t, kinetic=C)
     D, tau_V = C / (3 * T), C_tau / T
     growth = 2 * D * (t - tau_V * (1 - math.exp(-t / tau_V)))
     assert (m1 - m0) / growth - 1 == pytest.approx(0.0, abs=3e-3)  # measured 1.3e-4

@@ -10,19 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from scenes import iccing_event
-
-
-def iccing_config(path: Path) -> dict[str, Any]:
-    return {
-        "dimension": 2, "coordinates": "milne", "threads": 1,
-        "initial_conditions": {"type": "ccake", "file": str(path), "tau0": 0.6, "energy_cutoff": 1e-7},
-        "eos": {"type": "lattice"},
-        "hydro": {"charges": ["B", "S", "Q"], "shear": {"model": "constant", "eta_over_s": 0.2}},
-        "freezeout": {"temperature": 0.15, "stop_when_frozen": True},
-        "time": {"tau_end": 30.0},
-        "output": {"times": [2.0], "progress": "off"},
-    }  # fmt: skip
+from scenes import iccing_config, iccing_event
 
 
 def test_iccing_event_with_charges_to_freeze_out(tmp_path: Path, run_hydro: Any) -> None:
