@@ -82,6 +82,21 @@ def run_config(config: dict[str, Any], output: Path) -> HydroRun:
     return HydroRun(result, snapshots, conservation)
 
 
+def engine_at_start(config: dict[str, Any], u: Any = None) -> tuple[Any, Any]:
+    """The engine of ``config`` initialised at its initial state (no step taken), optionally with
+    the velocities ``u`` instead of the state's; returns (simulation, initial state)."""
+    from relsph.config import config_from_dict
+    from relsph.ic import build_initial_conditions
+    from relsph.run import initialise_arguments, make_engine
+
+    c = config_from_dict(config)
+    state = build_initial_conditions(c)
+    sim = make_engine(c)
+    sim.initialise(state.position, state.u if u is None else u(state), state.cell_volume, state.field, state.values,
+                   **initialise_arguments(c, state))
+    return sim, state
+
+
 #: header line of an example whose event file the repository does not hold
 GENERATE = "#   relsph generate "
 _GENERATED: dict[str, Path] = {}

@@ -218,8 +218,7 @@ def test_knudsen_cut_with_diffusion_keeps_charge_energy_and_momentum(tmp_path: A
     without the cut (the cut of particles carrying currents: the Gubser test below). Measured: 851
     of 854 ideal (3 edge particles at T ~ 30 MeV whose T^{tau mu} and charges have no ideal state on
     their rung stay viscous)."""
-    from relsph.ic import build_initial_conditions
-    from relsph.run import initialise_arguments, make_engine
+    from hydro_run import engine_at_start
     from scenes import iccing_event
 
     cfg = {
@@ -229,11 +228,7 @@ def test_knudsen_cut_with_diffusion_keeps_charge_energy_and_momentum(tmp_path: A
         "hydro": {"charges": ["B", "S", "Q"], "shear": {"model": "constant", "eta_over_s": 0.2}, "max_knudsen": 1e-3,
                   "diffusion": {"model": "constant", "kappa_over_T2": 0.3}},
     }  # fmt: skip
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    u = 0.3 * (np.random.default_rng(3).random(state.u.shape) - 0.5)
-    sim.initialise(state.position, u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
+    sim, state = engine_at_start(cfg, u=lambda st: 0.3 * (np.random.default_rng(3).random(st.u.shape) - 0.5))
     before, start = sim.conservation(), sim.snapshot()
     sim.advance(0.6 + 1e-6, 1)
     after, end = sim.conservation(), sim.snapshot()

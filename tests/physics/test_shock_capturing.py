@@ -278,14 +278,9 @@ def test_conductivity_conserves_and_smooths(tmp_path: Path) -> None:
 
 
 def engine(cfg: dict[str, Any]) -> Any:
-    from relsph.ic import build_initial_conditions
-    from relsph.run import initialise_arguments, make_engine
+    from hydro_run import engine_at_start
 
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
-    return sim
+    return engine_at_start(cfg)[0]
 
 
 def test_switch_acts_only_where_compressed(tmp_path: Path) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from hydro_run import run_config
+from hydro_run import engine_at_start, run_config
 from relsph.run import RunError
 from scenes import grid_run, trento_event, trento_run, white_noise
 
@@ -27,15 +27,7 @@ def principal_deficit(snap: dict[str, np.ndarray]) -> np.ndarray:
 
 def start_of(cfg: dict[str, Any]) -> dict[str, np.ndarray]:
     """The initial snapshot of the engine for cfg (no step taken)."""
-    from relsph.config import config_from_dict
-    from relsph.ic import build_initial_conditions
-    from relsph.run import initialise_arguments, make_engine
-
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
-    return sim.snapshot()
+    return engine_at_start(cfg)[0].snapshot()
 
 
 def test_bounded_start_is_the_first_order_one_scaled_down(tmp_path: Path) -> None:
@@ -165,15 +157,7 @@ def test_knudsen_cut_keeps_energy_and_momentum(tmp_path: Path, eos: str, bound: 
     inversion tolerance; without the cut 1.3e-15 and -1.2e-13)."""
     cfg = grid_run(white_noise(tmp_path, 1, 1.0), 1.3, {**V, "max_knudsen": 1e-3}, time={"tau_end": 1.3, "dt": 1e-6},
                    eos={"type": eos}, sph={"adaptive_h": {"enabled": False}})
-    from relsph.config import config_from_dict
-    from relsph.ic import build_initial_conditions
-    from relsph.run import initialise_arguments, make_engine
-
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    u = 0.5 * (np.random.default_rng(3).random(state.u.shape) - 0.5)
-    sim.initialise(state.position, u, state.cell_volume, state.field, state.values, **initialise_arguments(c, state))
+    sim, state = engine_at_start(cfg, u=lambda st: 0.5 * (np.random.default_rng(3).random(st.u.shape) - 0.5))
     before, start = sim.conservation(), sim.snapshot()
     sim.advance(1.0 + 1e-6, 1)
     after, end = sim.conservation(), sim.snapshot()

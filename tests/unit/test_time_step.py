@@ -8,10 +8,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from hydro_run import engine_at_start
 from relsph import _core
-from relsph.config import config_from_dict
-from relsph.ic import build_initial_conditions
-from relsph.run import initialise_arguments, make_engine
 
 
 def gubser(**sections: Any) -> dict[str, Any]:
@@ -28,12 +26,7 @@ def gubser(**sections: Any) -> dict[str, Any]:
 
 
 def engine(cfg: dict[str, Any]) -> Any:
-    c = config_from_dict(cfg)
-    state = build_initial_conditions(c)
-    sim = make_engine(c)
-    sim.initialise(state.position, state.u, state.cell_volume, state.field, state.values,
-                   **initialise_arguments(c, state))
-    return sim
+    return engine_at_start(cfg)[0]
 
 
 def test_ideal_limits_are_the_cfl_step() -> None:

@@ -152,7 +152,7 @@ def free_stream(
 
 def _cubic_convolution_weights(t: float) -> tuple[float, float, float, float]:
     """Keys' cubic convolution weights (a = -1/2; Keys, IEEE Trans. ASSP 29, 1153 (1981), Eq. (15))
-    of the grid points at offsets -1, 0, 1, 2 for a point at fraction t in [0, 1) between 0 and 1:
+    of the grid points at offsets -1, 0, 1, 2 for a point at fraction t in [0, 1] between 0 and 1:
     they sum to one for every t and reproduce quadratics (third-order accurate)."""
     def w(d: float) -> float:
         d = abs(d)
@@ -186,17 +186,14 @@ def streamed_density(profile: FloatArray, step: float, tau: float) -> FloatArray
         # the source of cell (ix, iy) sits at (ix - dx, iy - dy) = (ix - fx - 1 + (1 - tx), ...)
         dx, dy = tau * np.cos(phi) / step, tau * np.sin(phi) / step
         fx, fy = int(np.floor(dx)), int(np.floor(dy))
-        wx = _cubic_convolution_weights(1.0 - (dx - fx)) if dx > fx else (0.0, 1.0, 0.0, 0.0)
-        wy = _cubic_convolution_weights(1.0 - (dy - fy)) if dy > fy else (0.0, 1.0, 0.0, 0.0)
-        # source index ix - dx = (ix - fx - 1) + t with t = 1 - (dx - fx): offsets -1..2 from ix - fx - 1
-        base_x = fx + 1 if dx > fx else fx
-        base_y = fy + 1 if dy > fy else fy
+        # source index ix - dx = (ix - fx - 1) + t, t = 1 - (dx - fx) in (0, 1]: grid points at
+        # offsets -1..2 from ix - fx - 1 (an integer shift, t = 1, has the weights (0, 0, 1, 0))
+        wx = _cubic_convolution_weights(1.0 - (dx - fx))
+        wy = _cubic_convolution_weights(1.0 - (dy - fy))
         for i, weight_x in enumerate(wx):
-            if weight_x == 0.0:
-                continue
             for j, weight_y in enumerate(wy):
-                if weight_y != 0.0:
-                    out += weight_x * weight_y * shifted(base_x - (i - 1), base_y - (j - 1))
+                if weight_x * weight_y != 0.0:
+                    out += weight_x * weight_y * shifted(fx + 1 - (i - 1), fy + 1 - (j - 1))
     return out / (points * tau)
 
 
