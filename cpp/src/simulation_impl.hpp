@@ -1581,9 +1581,8 @@ class Simulation final : public SimulationBase {
           for (int k = 0; k < D; ++k) L.diffusion_current(dydt, X, k)[a] = 0.0;
         continue;
       }
-      double kappa[3][3], tau_V;
       const double T = P.temperature[a];
-      diffusion_coefficients(diffusion_transport_, T, kappa, tau_V);
+      const double tau_V = diffusion_relaxation_time(diffusion_transport_, T);
       const double g = P.gamma[a];
       double u[4] = {g, 0, 0, 0}, acc[4] = {0, 0, 0, 0};  // tetrad
       for (int k = 0; k < D; ++k) {
@@ -1612,14 +1611,12 @@ class Simulation final : public SimulationBase {
         rhs[1 + X] = g * (sigma * L.specific_charge(dydt, X)[a] + rest_specific_charge(y, a, X, J) * dsigma);
       }
       const PressureDerivatives d = pressure_derivatives(*ceos_, T, mu);
-      if (diffusion_transport_.kinetic) {  // kappa_XX of the particle's own n_X, mu_X/T, chi_X, e + P
-        const double w = P.energy_density[a] + P.pressure[a];
-        for (int X = 0; X < 3; ++X)
-          for (int Y = 0; Y < 3; ++Y)
-            kappa[X][Y] = X != Y ? 0.0
-                                 : kinetic_kappa(diffusion_transport_.kinetic_coefficient, T,
-                                                 P.charge_density[static_cast<std::size_t>(X) * n + a], alpha[X], d.h[1 + X][1 + X], w);
-      }
+      DiffusionState local;
+      local.w = P.energy_density[a] + P.pressure[a];
+      for (int X = 0; X < 3; ++X)
+        local.n[X] = P.charge_density[static_cast<std::size_t>(X) * n + a], local.alpha[X] = alpha[X], local.chi[X] = d.h[1 + X][1 + X];
+      double kappa[3][3];
+      diffusion_coefficients(diffusion_transport_, T, local, kappa);
       double H[4][4];
       for (int i = 0; i < 4; ++i)
         for (int j = 0; j < 4; ++j) H[i][j] = d.h[i][j];
@@ -2350,9 +2347,7 @@ class Simulation final : public SimulationBase {
     return shock_on_ && shock_.size() == static_cast<std::size_t>(kShockFields) * static_cast<std::size_t>(particles_.size());
   }
   double diffusion_relaxation_time_of(Index a) const {
-    double kappa[3][3], tau_V;
-    diffusion_coefficients(diffusion_transport_, particles_.temperature[a], kappa, tau_V);
-    return tau_V;
+    return diffusion_relaxation_time(diffusion_transport_, particles_.temperature[a]);
   }
   /// The (user-index) particles that set each limit of lim (exact matches of the reduced values).
   void limiting_particles(StepLimits& lim, bool acceleration = true) const {

@@ -137,11 +137,24 @@ inline double kinetic_kappa(double C, double T, double n, double alpha, double c
   return std::max(0.0, (C / T) * (n_coth / 3.0 - n * n * T / w));
 }
 
-inline void diffusion_coefficients(const DiffusionTransport& d, double T, double (&kappa)[3][3], double& tau_V) {
+/// tau_V = C_V / T [fm].
+inline double diffusion_relaxation_time(const DiffusionTransport& d, double T) { return d.tau_coefficient / T; }
+
+/// What the kinetic model's kappa depends on, per charge X: the rest-frame n_X [1/fm^3],
+/// alpha_X = mu_X/T, chi_X = dn_X/dmu_X [1/fm^2], and w = e + P [1/fm^4].
+struct DiffusionState {
+  double n[3], alpha[3], chi[3], w;
+};
+
+/// kappa_XY [1/fm^2] at temperature T [1/fm]: (kappa/T^2)_XY T^2 (constant) or the diagonal
+/// kinetic_kappa of the particle's state (kinetic).
+inline void diffusion_coefficients(const DiffusionTransport& d, double T, const DiffusionState& s, double (&kappa)[3][3]) {
   const double T2 = T * T;
   for (int X = 0; X < 3; ++X)
-    for (int Y = 0; Y < 3; ++Y) kappa[X][Y] = d.kappa_over_T2[X][Y] * T2;
-  tau_V = d.tau_coefficient / T;
+    for (int Y = 0; Y < 3; ++Y)
+      kappa[X][Y] = !d.kinetic ? d.kappa_over_T2[X][Y] * T2
+                    : X == Y   ? kinetic_kappa(d.kinetic_coefficient, T, s.n[X], s.alpha[X], s.chi[X], s.w)
+                               : 0.0;
 }
 
 }  // namespace relsph
