@@ -75,6 +75,8 @@ def isolated_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     scratch = tmp_path_factory.mktemp("scratch")
     mp = pytest.MonkeyPatch()
     mp.delenv("RELSPH_EOS_TABLE", raising=False)
+    # a batch job's memory limit of the machine that runs the suite must not change what it checks
+    mp.delenv("RELSPH_MEMORY_LIMIT", raising=False)
     mp.setenv("RELSPH_CACHE_DIR", str(cache))
     # Everything else that libraries write by default outside the repository: temporary files
     # (also dask's worker scratch space), matplotlib's font cache, XDG caches and configs.

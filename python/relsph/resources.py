@@ -6,13 +6,20 @@ from __future__ import annotations
 
 import math
 import os
+import re
+from pathlib import Path
 from typing import Any, Optional
+
+from relsph.config import ConfigError
 
 __all__ = [
     "ENGINE_BYTES_PER_PARTICLE",
     "lattice_particles",
     "memory_estimate",
     "available_memory",
+    "cgroup_memory_left",
+    "parse_memory_size",
+    "MemoryLimitError",
     "format_bytes",
 ]
 
@@ -92,16 +99,102 @@ def memory_estimate(cfg: Any, particles: int) -> float:
     return float(particles) * bytes_per_particle(cfg)
 
 
+#: Suffixes of a memory size (``RELSPH_MEMORY_LIMIT``): SI powers of 1000 and IEC powers of 1024,
+#: as Kubernetes writes them (``8G`` = 8e9 bytes, ``8Gi`` = 8 x 2^30); a trailing ``B`` is allowed.
+MEMORY_UNITS: dict[str, float] = {
+    "": 1.0, "k": 1e3, "K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12,
+    "Ki": 2.0**10, "Mi": 2.0**20, "Gi": 2.0**30, "Ti": 2.0**40,
+}  # fmt: skip
+#: A cgroup limit at or above this many bytes means "no limit" (cgroup v1 writes 2^63 - page size).
+CGROUP_UNLIMITED = 2.0**62
+
+_MEMORY_SIZE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([kKMGT]i?)?B?\s*$")
+
+
+class MemoryLimitError(ConfigError):
+    """``RELSPH_MEMORY_LIMIT`` is not a positive memory size (a configuration error: exit 2)."""
+
+
+def parse_memory_size(text: str) -> float:
+    """Bytes of a memory size such as ``64000000000``, ``8G``, ``8GB``, ``512Mi`` or ``1.5GiB``
+    (:data:`MEMORY_UNITS`); a ValueError for anything else, or a size that is not positive."""
+    match = _MEMORY_SIZE.match(text)
+    if match is None:
+        raise ValueError(f"{text!r} is not a memory size (bytes, or a number with k, M, G, T, Ki, Mi, Gi or Ti)")
+    value = float(match.group(1)) * MEMORY_UNITS[match.group(2) or ""]
+    if not value > 0.0:
+        raise ValueError(f"{text!r} is not a positive memory size")
+    return value
+
+
+def _read_number(path: Path) -> Optional[float]:
+    try:
+        text = path.read_text(encoding="utf-8").strip()
+    except OSError:
+        return None
+    if text == "max":
+        return math.inf
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def cgroup_memory_left(proc_self_cgroup: Path = Path("/proc/self/cgroup"),
+                       cgroup_root: Path = Path("/sys/fs/cgroup")) -> Optional[float]:
+    """Bytes this process's control group (a container's or a batch job's memory limit, cgroup v2
+    ``memory.max`` - ``memory.current`` or v1 ``memory.limit_in_bytes`` - ``memory.usage_in_bytes``)
+    still allows; None where there is no such limit or it cannot be read. The group's folder is
+    the path of /proc/self/cgroup under the mount, or the mount itself inside a container (whose
+    cgroup namespace makes its own group the root)."""
+    try:
+        lines = proc_self_cgroup.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return None
+    candidates: list[tuple[Path, str, str]] = []
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        _, controllers, group = parts
+        group = group.lstrip("/")
+        if controllers == "":  # cgroup v2
+            for folder in (cgroup_root / group, cgroup_root):
+                candidates.append((folder, "memory.max", "memory.current"))
+        elif "memory" in controllers.split(","):  # cgroup v1
+            for folder in (cgroup_root / "memory" / group, cgroup_root / "memory"):
+                candidates.append((folder, "memory.limit_in_bytes", "memory.usage_in_bytes"))
+    for folder, limit_file, usage_file in candidates:
+        limit = _read_number(folder / limit_file)
+        if limit is None:
+            continue
+        if limit >= CGROUP_UNLIMITED:
+            return None
+        usage = _read_number(folder / usage_file) or 0.0
+        return max(limit - usage, 0.0)
+    return None
+
+
 def available_memory() -> Optional[float]:
     """Bytes this process may still allocate: MemAvailable of /proc/meminfo (Linux), else the
-    physical memory; None where neither is known. ``RELSPH_MEMORY_LIMIT`` (bytes) overrides it
-    (e.g. a batch job's limit)."""
+    physical memory, and at most what the process's control group allows
+    (:func:`cgroup_memory_left`); None where nothing is known. ``RELSPH_MEMORY_LIMIT`` (bytes, or
+    a size such as ``8G``, :func:`parse_memory_size`) overrides it (e.g. a batch job's limit); a
+    malformed value is a :class:`MemoryLimitError`."""
     limit = os.environ.get("RELSPH_MEMORY_LIMIT", "").strip()
     if limit:
         try:
-            return float(limit)
-        except ValueError:
-            pass
+            return parse_memory_size(limit)
+        except ValueError as err:
+            raise MemoryLimitError(f"RELSPH_MEMORY_LIMIT: {err}") from None
+    machine = _machine_memory()
+    group = cgroup_memory_left()
+    if group is None:
+        return machine
+    return group if machine is None else min(machine, group)
+
+
+def _machine_memory() -> Optional[float]:
     try:
         with open("/proc/meminfo", encoding="utf-8") as fh:
             for line in fh:

@@ -337,6 +337,15 @@ def test_huge_particle_count_is_refused_before_allocating(tmp_path: Path) -> Non
     proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml", "--set", "initial_conditions.spacing=0.01"],
                           cwd=tmp_path, capture_output=True, text=True, env=env, timeout=HANG_GUARD_S, encoding="utf-8")  # fmt: skip
     assert proc.returncode == 2 and "40401 particles need about" in proc.stderr and "100 kB" in proc.stderr
+    # a size with a unit; a malformed one is a one-line error naming the variable
+    env = cli_env(RELSPH_MEMORY_LIMIT="0.1M")
+    proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml", "--set", "initial_conditions.spacing=0.01"],
+                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=HANG_GUARD_S, encoding="utf-8")  # fmt: skip
+    assert proc.returncode == 2 and "more than the 100 kB of memory" in proc.stderr
+    env = cli_env(RELSPH_MEMORY_LIMIT="8 gigs")
+    proc = subprocess.run([sys.executable, "-m", "relsph", "check", "c.yaml"], cwd=tmp_path, capture_output=True,
+                          text=True, env=env, timeout=HANG_GUARD_S, encoding="utf-8")  # fmt: skip
+    one_line_error(proc, 2, "relsph: config: RELSPH_MEMORY_LIMIT: '8 gigs' is not a memory size")
 
 
 def test_check_prints_particles_and_memory(tmp_path: Path) -> None:
