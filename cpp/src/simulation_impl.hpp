@@ -32,6 +32,7 @@
 #include "relsph/kernel.hpp"
 #include "relsph/neighbours.hpp"
 #include "relsph/pair_loop.hpp"
+#include "relsph/particle_update.hpp"
 #include "relsph/pair_terms/density_terms.hpp"
 #include "relsph/pair_terms/difference_gradient.hpp"
 #include "relsph/pair_terms/diffusion_flux.hpp"
@@ -1216,40 +1217,18 @@ class Simulation final : public SimulationBase {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
           for (Index a = 0; a < n; ++a) {
             if (dead_particles_.is_dead(a)) continue;  // keeps its last thermodynamics
-            const double sigma = P.sigma_star[a] / (J * P.gamma[a]);
-            const Thermo th = eos.from_entropy_density(S[a] * sigma);
-            P.energy_density[a] = th.energy_density;
-            P.pressure[a] = th.pressure;
-            P.entropy_density[a] = th.entropy_density;
-            P.temperature[a] = th.temperature;
-            P.sound_speed_squared[a] = th.sound_speed_squared;
-            if constexpr (!Viscous) {
-              P.enthalpy_per_sigma[a] = (th.energy_density + th.pressure) / sigma;
-              P.pressure_over_sigma_star2[a] = th.pressure / (P.sigma_star[a] * P.sigma_star[a]);
-            }
+            update_thermo<Viscous>(eos, P, S, J, a);
           }
         },
         eos_);
     if constexpr (Viscous) {
-      double* Z = P.momentum_flux.data();
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
         if (dead_particles_.is_dead(a)) continue;
         const TransportCoefficients tc = coefficients(a);
         if (shear_on_) P.tau_pi[a] = tc.tau_pi;
         if (bulk_on_) P.tau_Pi[a] = tc.tau_Pi;
-        double u[4], p5[kShear], pi[4][4] = {};
-        tetrad_velocity(y, a, u);
-        for (int q = 0; q < kShear; ++q) p5[q] = L.shear(y, q)[a];
-        if (shear_on_) viscous::reconstruct_shear<double>(u, p5, pi);
-        const double Pi = L.bulk(y)[a];
-        const double inv_s2 = 1.0 / (P.sigma_star[a] * P.sigma_star[a]);
-        for (int j = 0; j < D; ++j)
-          for (int i = 0; i < D; ++i) {
-            const int tj = axes_[j], ti = axes_[i];
-            const double flux = (i == j ? P.pressure[a] + Pi : 0.0) + pi[tj][ti] - pi[0][ti] * u[tj] / u[0];
-            Z[(j * D + i) * n + a] = flux * inv_s2;
-          }
+        update_momentum_flux<D>(P, y, axes_, shear_on_, a);
       }
     }
   }
@@ -1311,10 +1290,7 @@ class Simulation final : public SimulationBase {
           eos_rung_entropy_[a] += P.weight[a] * dS;
           changed = true;
         }
-        if constexpr (!Viscous) {
-          P.enthalpy_per_sigma[a] = (P.energy_density[a] + P.pressure[a]) / sigma;
-          P.pressure_over_sigma_star2[a] = P.pressure[a] / (P.sigma_star[a] * P.sigma_star[a]);
-        }
+        if constexpr (!Viscous) update_pressure_force_inputs(P, sigma, a);
       }
     }
     std::fill(eos_move_down_.begin(), eos_move_down_.end(), std::uint8_t{0});
@@ -1999,89 +1975,28 @@ class Simulation final : public SimulationBase {
 
   /// (gamma, u^1, u^2, u^3) in the tetrad.
   void tetrad_velocity(const double* y, Index a, double (&u)[4]) const {
-    u[1] = u[2] = u[3] = 0.0;
-    for (int k = 0; k < D; ++k) u[axes_[k]] = particles_.layout.u(y, k)[a];
-    u[0] = std::sqrt(1.0 + u[1] * u[1] + u[2] * u[2] + u[3] * u[3]);
+    relsph::tetrad_velocity(particles_.layout, y, axes_, a, u);
   }
 
-  TransportCoefficients coefficients(Index a) const {
-    const auto& P = particles_;
-    TransportCoefficients tc = transport_coefficients(transport_, P.energy_density[a], P.pressure[a],
-                                                      P.entropy_density[a], P.temperature[a],
-                                                      P.sound_speed_squared[a]);
-    return tc;
-  }
+  TransportCoefficients coefficients(Index a) const { return particle_coefficients(transport_, particles_, a); }
 
-  /// The SPH sums give G^i_j = grad_hat_j v^i of the velocity v = u_hat/gamma (the velocity
-  /// that moves the particles and enters dsigma*/dtau); g[j][i] holds it on entry. Replaced
-  /// in place by grad_hat_j u^b through the chain rule, u^i = gamma v^i with
-  /// grad gamma = gamma^3 v.grad v. With this gradient pi:sigma and Pi theta in the entropy
-  /// production are exactly the adjoint of the stress divergence's work on v, so that the
-  /// semi-discrete equations conserve energy; the difference form of u_hat itself differs from
-  /// it at second order in the velocity difference, which next to fluid at gamma >> 1 made the
-  /// viscous runs gain energy (docs/sources.md, "Violent jets"). u_b grad u^b = 0 exactly.
-  static void velocity_to_u_gradient(const double (&u)[4], double (&g)[3][4]) {
-    const double gamma = u[0], g3 = gamma * gamma * gamma;
-    const double v[4] = {1.0, u[1] / gamma, u[2] / gamma, u[3] / gamma};
-    for (int j = 0; j < 3; ++j) {
-      const double dgamma = g3 * (v[1] * g[j][1] + v[2] * g[j][2] + v[3] * g[j][3]);
-      for (int i = 1; i < 4; ++i) g[j][i] = gamma * g[j][i] + v[i] * dgamma;
-      g[j][0] = dgamma;
-    }
-  }
-
-  /// Everything viscous::rates needs for particle a (after density and thermo passes).
+  /// Everything viscous::rates needs for particle a (after density and thermo passes):
+  /// particle_update.hpp with this run's switches, the particle's rest-frame charges and
+  /// whether the Knudsen cut keeps it ideal.
   viscous::ParticleState particle_state(Index a, const double* y, double tau) const {
-    const StateLayout& L = particles_.layout;
-    const auto& P = particles_;
-    const Index n = P.size();
-    viscous::ParticleState p{};
-    tetrad_velocity(y, a, p.u);
-    for (auto& row : p.dudx)
-      for (double& v : row) v = 0.0;
-    for (int i = 0; i < D; ++i)
-      for (int j = 0; j < D; ++j) p.dudx[axes_[j] - 1][axes_[i]] = P.velocity_gradient[(i * D + j) * n + a];
-    velocity_to_u_gradient(p.u, p.dudx);
-    p.corrected = settings_.sph.gradient_correction;
-    if (p.corrected) {
-      for (auto& row : p.dudx_corrected)
-        for (double& v : row) v = 0.0;
-      for (int i = 0; i < D; ++i)
-        for (int j = 0; j < D; ++j)
-          p.dudx_corrected[axes_[j] - 1][axes_[i]] = P.gradient_correction[(i * D + j) * n + a];
-      for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
-        p.dudx_corrected[j][0] = (p.u[1] * p.dudx_corrected[j][1] + p.u[2] * p.dudx_corrected[j][2] +
-                                  p.u[3] * p.dudx_corrected[j][3]) / p.u[0];
-    }
-    p.tau = tau;
-    p.milne = Coords::is_milne;
-    p.S = L.specific_entropy(y)[a];
-    p.Pi = L.bulk(y)[a];
-    for (int q = 0; q < kShear; ++q) p.p5[q] = L.shear(y, q)[a];
-    p.sigma_star = P.sigma_star[a];
-    p.dsigma_star = P.dsigma_star[a];
-    p.J = Geo::jacobian(tau);
-    p.e = P.energy_density[a];
-    p.P = P.pressure[a];
-    p.s = P.entropy_density[a];
-    p.T = P.temperature[a];
-    p.cs2 = P.sound_speed_squared[a];
-    p.dp_de = ceos_ ? P.pressure_derivative_e[a] : p.cs2;
-    for (int X = 0; X < 3; ++X) {
-      p.mu[X] = p.N[X] = p.dp_dn[X] = 0.0;
-      if constexpr (Charged) {
-        p.mu[X] = P.chemical_potential[X * n + a];
-        p.N[X] = rest_specific_charge(y, a, X, p.J);
-        p.dp_dn[X] = P.pressure_derivative_n[X * n + a];
-      }
-    }
-    p.source_dS = 0.0;
-    for (int X = 0; X < 3; ++X) p.source_dN[X] = 0.0;
-    p.tc = coefficients(a);
-    p.shear = shear_on_ && !knudsen_cut_.is_ideal(a);  // an ideal particle has no stress to evolve
-    p.bulk = bulk_on_ && !knudsen_cut_.is_ideal(a);
-    p.vorticity = shear_on_ && transport_.vorticity;
-    return p;
+    ViscousSwitches sw;
+    sw.shear = shear_on_;
+    sw.bulk = bulk_on_;
+    sw.vorticity = shear_on_ && transport_.vorticity;
+    sw.corrected = settings_.sph.gradient_correction;
+    sw.milne = Coords::is_milne;
+    sw.charged_eos = ceos_.has_value();
+    const double J = Geo::jacobian(tau);
+    double N[3] = {0.0, 0.0, 0.0};
+    if constexpr (Charged)
+      for (int X = 0; X < 3; ++X) N[X] = rest_specific_charge(y, a, X, J);
+    return viscous_particle_state<D, Charged>(particles_, y, axes_, transport_, sw, tau, J, N,
+                                              !knudsen_cut_.is_ideal(a), a);
   }
 
   /// Viscous per-particle update: the D x D system M a = F of viscous.hpp, then all rates.
@@ -2105,37 +2020,11 @@ class Simulation final : public SimulationBase {
       if (src) source_specific_rates(a, y, p.source_dS, src_dN);
       if (shock_on_) p.source_dS += shock_entropy_rate(a, J);
       for (int X = 0; X < 3; ++X) p.source_dN[X] = src_dN[X];
-      double Q[3], force[3] = {0, 0, 0};
-      viscous::momentum(p, Q);
-      for (int k = 0; k < D; ++k) {
-        const int t = axes_[k];
-        force[t - 1] = -J * L.u(dydt, k)[a];  // the force pass's result (overwritten below)
-        if (Coords::is_milne && t == 3) force[2] -= Q[2] / tau;  // -T^{03}/sigma* (geometry)
-        if (source_coupling_.active()) force[t - 1] += source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
-      }
-      double acc[3];
-      viscous::ParticleRates r;
-      viscous::solve<D>(p, axes_, force, acc, r);
-      for (int k = 0; k < D; ++k) {
-        const double uk = p.u[axes_[k]];
-        L.u(dydt, k)[a] = acc[axes_[k] - 1];
-        L.position(dydt, k)[a] = k == kEta ? uk / (p.u[0] * tau) : uk / p.u[0];
-        P.acceleration[k * n + a] = acc[axes_[k] - 1];
-      }
-      L.specific_entropy(dydt)[a] = r.dS;
-      if constexpr (Charged)
-        for (int X = 0; X < 3; ++X) L.specific_charge(dydt, X)[a] = src_dN[X];  // no diffusion
-      L.bulk(dydt)[a] = r.dPi;
-      for (int q = 0; q < kShear; ++q) L.shear(dydt, q)[a] = r.dp5[q];
-      P.expansion_rate[a] = r.theta;
-      P.shear_rate_squared[a] = r.sigma_sq;
-      if constexpr (Coords::is_milne) {
-        // d(energy)/dtau = -sum nu T^{33}/sigma*, T^{33} = (e+P+Pi)(u^3)^2 + P + Pi + pi^{33}
-        double pi[4][4] = {};
-        if (p.shear) viscous::reconstruct_shear<double>(p.u, p.p5, pi);
-        const double t33 = (p.e + p.P + p.Pi) * p.u[3] * p.u[3] + p.P + p.Pi + pi[3][3];
-        work_terms_[a] = P.weight[a] * t33 / p.sigma_star;
-      }
+      double external[3] = {0.0, 0.0, 0.0};
+      if (source_coupling_.active())
+        for (int k = 0; k < D; ++k) external[k] = source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
+      work_terms_[a] = update_viscous_rates<D, Charged>(P, dydt, axes_, Coords::is_milne ? kEta : -1, p,
+                                                        source_coupling_.active() ? external : nullptr, src_dN, a);
     }
     double work_rate = 0.0;
     for (const double term : work_terms_) work_rate += term;

@@ -8,6 +8,7 @@
 
 #include "relsph/coordinates.hpp"
 #include "relsph/freezeout.hpp"
+#include "relsph/pair_terms/difference_gradient.hpp"
 #include "relsph/particles.hpp"
 #include "relsph/simulation.hpp"
 #include "relsph/units.hpp"
@@ -194,9 +195,9 @@ class FreezeoutTracking {
       detected_step_ = sim.steps_;
       return;
     }
-    // 2. Spatial gradient of X (difference form, coordinate components) at the current state
-    // for the crossing particles: one symmetric pass over the half list,
-    // grad_a += nu_b (X_b - X_a) g and grad_b += nu_a (X_b - X_a) g (grad_b W_ba = -g).
+    // 2. Spatial gradient of X (difference form, coordinate components, pair_terms/
+    // difference_gradient.hpp) at the current state for the crossing particles: one pass over
+    // the half list, each pair giving both rows.
     // (scratch arrays kept between calls: no allocation inside the time loop)
     std::vector<unsigned char>& wanted = crossing_wanted_;
     std::vector<double>& Xc = crossing_value_;
@@ -215,11 +216,12 @@ class FreezeoutTracking {
         double dx[D], g[D];
         for (int k = 0; k < D; ++k) dx[k] = xa[k] - pos[k][b];
         sim.pair_gradient(a, b, dx, g);
-        const double dX = Xc[b] - Xc[a];
+        double row_a[D] = {}, row_b[D];
+        pair_terms::difference_gradient_pair<D>(Xc[b] - Xc[a], g, P.weight[a], P.weight[b], row_a, row_b);
         if (wanted[a])
-          for (int k = 0; k < D; ++k) gradX[k * n + a] += P.weight[b] * dX * g[k];
+          for (int k = 0; k < D; ++k) gradX[k * n + a] += row_a[k];
         if (wanted[b])
-          for (int k = 0; k < D; ++k) gradX[k * n + b] += P.weight[a] * dX * g[k];
+          for (int k = 0; k < D; ++k) gradX[k * n + b] += row_b[k];
       }
     }
     // 3. One element per crossing particle, in the user's particle order.

@@ -76,7 +76,11 @@ class KnudsenCut {
       const StateLayout& L = sim.particles_.layout;
       // A particle a source deposits into stays viscous (its pi takes up what the deposit brings).
       const double* deposit = sim.source_coupling_.active() ? sim.source_coupling_.dP() : nullptr;
+      // Each particle's decision and ideal state are its own (the EoS calls are thread-safe):
+      // the same bits for any thread count.
       bool changed = false;
+      long cuts = 0;
+#pragma omp parallel for schedule(static) reduction(|| : changed) reduction(+ : cuts) if (n > kParallelMin)
       for (Index a = 0; a < n; ++a) {
         if (sim.dead_particles_.is_dead(a)) continue;
         if (deposit) {
@@ -96,7 +100,7 @@ class KnudsenCut {
         std::uint8_t& flag = ideal_[static_cast<std::size_t>(a)];
         if (!flag && kn > K) {
           flag = 1;
-          ++cuts_;
+          ++cuts;
         } else if (flag && kn < 0.5 * K) {
           flag = 0;
         }
@@ -112,6 +116,7 @@ class KnudsenCut {
           else flag = 0;  // no ideal state of its T^{tau mu}: it stays viscous
         }
       }
+      cuts_ += cuts;
       return changed;
     }
   }

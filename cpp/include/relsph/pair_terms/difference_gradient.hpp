@@ -4,7 +4,8 @@
 /// pass sums it for the velocity gradient of v = u_hat/gamma (§5.3) and, with
 /// sph.gradient_correction, for the two matrices of the corrected gradient G = A L^{-1} (§5.6):
 /// A^i_k with u_hat itself and L^j_k with the positions, A_b - A_a = x_b - x_a; the diffusion
-/// pass for grad(mu/T) (§4.4). A pure function of one pair, no state, no allocation.
+/// pass for grad(mu/T) (§4.4); the freeze-out tracking for the gradient of the criterion, the
+/// normal of a crossing element. A pure function of one pair, no state, no allocation.
 
 namespace relsph::pair_terms {
 
