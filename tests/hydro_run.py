@@ -82,6 +82,43 @@ def run_config(config: dict[str, Any], output: Path) -> HydroRun:
     return HydroRun(result, snapshots, conservation)
 
 
+def engine_settings(**fields: Any) -> Any:
+    """A fresh ``_core.Settings`` with ``fields`` set, sections as nested dicts in the engine's
+    layout (docs/engine_api.md), e.g. ``engine_settings(dimension=2, sph={"h": 0.2},
+    hydro={"shear": {"model": "constant", "eta_over_s": 0.2}})``; the other fields keep the
+    engine's defaults. A name the engine lacks, a plain value for a section, a dict for a field or
+    a value of the wrong type is a ValueError naming the dotted field."""
+    from relsph import _core
+    from relsph.schema import SETTINGS_CLASSES
+
+    missing = object()
+
+    def fill(section: Any, values: dict[str, Any], prefix: str) -> None:
+        for name, value in values.items():
+            path = prefix + name
+            # checked here, not left to the binding: a class that takes new attributes (pybind11's
+            # dynamic_attr) would keep a misspelt name and the run would use the default unnoticed
+            current = getattr(section, name, missing) if not name.startswith("_") else missing
+            if current is missing or callable(current):
+                raise ValueError(f"engine_settings: the engine has no setting '{path}'")
+            is_section = type(current).__name__ in SETTINGS_CLASSES
+            if isinstance(value, dict) != is_section:
+                what = "a section: give a dict of its fields" if is_section else "a field, not a section"
+                raise ValueError(f"engine_settings: '{path}' is {what}")
+            if is_section:
+                fill(current, value, path + ".")
+                continue
+            try:
+                setattr(section, name, value)
+            except TypeError:
+                raise ValueError(f"engine_settings: '{path}' cannot be {value!r} "
+                                 f"(the engine's field is {type(current).__name__})") from None
+
+    settings = _core.Settings()
+    fill(settings, fields, "")
+    return settings
+
+
 def engine_at_start(config: dict[str, Any], u: Any = None) -> tuple[Any, Any]:
     """The engine of ``config`` initialised at its initial state (no step taken), optionally with
     the velocities ``u`` instead of the state's; returns (simulation, initial state)."""

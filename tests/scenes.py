@@ -65,14 +65,12 @@ def lattice_bjorken(eos: Any, T0: float, mu_over_T: float, tau_end: float = 1.6,
     T = T0 (1 + 0.3 cos(pi eta)) (so there is longitudinal flow), mu_B = mu_over_T T, from
     tau = 0.6 fm/c, adaptive step unless ``dt`` is given (``integrator``: the engine's default
     unless given). Returns (sim, conservation at the start, at the end)."""
+    from hydro_run import engine_settings
     from relsph import _core
 
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
-    if dt is not None:
-        s.time.dt = dt
-    if integrator is not None:
-        s.time.integrator = integrator
+    time = {key: value for key, value in (("dt", dt), ("integrator", integrator)) if value is not None}
+    s = engine_settings(dimension=1, coordinates="milne", tau0=0.6, threads=1, sph={"h_eta": 0.1}, time=time,
+                        hydro={"charges": ["B"]})
     sim = _core.Simulation(s, eos)
     eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
     n = eta.size

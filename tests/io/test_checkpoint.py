@@ -16,7 +16,7 @@ import yaml
 
 from relsph import _core
 from relsph.checkpoint import checkpoint_path
-from hydro_run import HANG_GUARD_S
+from hydro_run import HANG_GUARD_S, engine_settings
 
 ONE_THREAD = {"threads": 1}
 
@@ -173,12 +173,8 @@ def test_resume_errors(tmp_path: Path) -> None:
 
 
 def engine(viscous: bool) -> Any:
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "milne", 1.0, 1
-    s.sph.h = 0.5
-    if viscous:
-        s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    return s
+    return engine_settings(dimension=2, coordinates="milne", tau0=1.0, threads=1, sph={"h": 0.5},
+                           hydro={"shear": {"model": "constant", "eta_over_s": 0.2}} if viscous else {})
 
 
 def gubser_state(spacing: float = 0.25) -> tuple[np.ndarray, ...]:
@@ -231,9 +227,8 @@ def test_ladder_rung_changes_resume_bit_identical() -> None:
     ladder = make_eos("ladder")
 
     def start() -> Any:
-        s = _core.Settings()
-        s.dimension, s.coordinates, s.sph.h_eta, s.tau0, s.hydro.charges, s.threads = 1, "milne", 0.1, 0.6, ["B"], 1
-        s.time.dt = 0.01
+        s = engine_settings(dimension=1, coordinates="milne", tau0=0.6, threads=1, sph={"h_eta": 0.1},
+                            time={"dt": 0.01}, hydro={"charges": ["B"]})
         sim = _core.Simulation(s, ladder)
         eta = np.arange(-1.0, 1.0 + 1e-9, 0.05)
         n = eta.size

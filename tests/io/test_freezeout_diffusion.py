@@ -18,6 +18,7 @@ import h5py
 import numpy as np
 import pytest
 import yaml
+from hydro_run import engine_settings
 
 from relsph import _core
 from relsph.eos import make_eos
@@ -44,18 +45,12 @@ def diffusive_milne(diffusion: bool = True, charged: bool = True) -> tuple[Any, 
     tau = 1.6 and 1.73 (the ends, where the free edge rarefies, earlier and some isolated),
     with a baryon bump mu_B/T = 0.1 exp(-eta^2/0.5) that diffuses (kappa/T^2 = 1,
     tau_V = 0.5/T): the eta gradients give u^eta != 0, so V^tau != 0 too."""
-    s = _core.Settings()
-    s.dimension, s.coordinates = 1, "milne"
     dx = 0.04
-    s.sph.h = s.sph.h_eta = 2 * dx
-    s.tau0, s.time.dt = 1.0, 0.004
-    if charged:
-        s.hydro.charges = ["B"]
+    hydro: dict[str, Any] = {"charges": ["B"]} if charged else {}
     if diffusion:
-        s.hydro.diffusion.model = "constant"
-        s.hydro.diffusion.kappa_over_T2 = [1.0, 0, 0, 0, 0, 0, 0, 0, 0]
-        s.hydro.diffusion.tau_coefficient = 0.5
-    s.freezeout.criterion, s.freezeout.value = "temperature", T_F
+        hydro["diffusion"] = {"model": "constant", "kappa_over_T2": [1.0, 0, 0, 0, 0, 0, 0, 0, 0], "tau_coefficient": 0.5}
+    s = engine_settings(dimension=1, coordinates="milne", tau0=1.0, sph={"h": 2 * dx, "h_eta": 2 * dx},
+                        time={"dt": 0.004}, hydro=hydro, freezeout={"criterion": "temperature", "value": T_F})
     sim = _core.Simulation(s, make_eos("conformal"))
     x = np.arange(-3.0, 3.0 + 1e-9, dx)
     n = x.size

@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from hydro_run import HydroRun, run_config
+from hydro_run import HydroRun, engine_settings, run_config
 from scenes import trento_event, trento_run
 
 
@@ -336,8 +336,7 @@ def test_isolation_is_validated() -> None:
     cfg["freezeout"] = {"temperature": 0.15, "isolation": "some"}
     with pytest.raises(ConfigError, match="freezeout.isolation"):
         config_from_dict(cfg)
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.freezeout.isolation = 2, "cartesian", "some"
+    s = engine_settings(dimension=2, coordinates="cartesian", freezeout={"isolation": "some"})
     with pytest.raises(_core.EngineError, match=r"^relsph: engine: freezeout.isolation must be live or all, got 'some'$"):
         _core.Simulation(s)
 
@@ -386,8 +385,6 @@ def test_bounds_are_checked() -> None:
         config_from_dict(adaptive(blob(False), growth_start=0.5))
     from relsph import _core
 
-    s = _core.Settings()
-    s.dimension, s.coordinates = 2, "cartesian"
-    s.sph.adaptive_h.enabled, s.sph.adaptive_h.growth_start = True, 0.9
+    s = engine_settings(dimension=2, coordinates="cartesian", sph={"adaptive_h": {"enabled": True, "growth_start": 0.9}})
     with pytest.raises(_core.EngineError, match=r"^relsph: engine: sph.adaptive_h.growth_start must be finite and >= 1, got 0.9"):
         _core.Simulation(s)

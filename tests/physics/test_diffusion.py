@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from analytic import moving_diffusion
+from hydro_run import engine_settings
 from relsph import _core
 from relsph.config import ConfigError, config_from_dict
 from relsph.eos import make_eos
@@ -35,18 +36,12 @@ def gaussian_medium(kappa: float, C_tau: float, dx: float = 0.02, dt: float = 0.
     """A 1D uniform medium at T = 0.3 GeV (moving at `velocity`) with a small baryon Gaussian,
     mu_B/T = 0.01 exp(-x^2 / 2 w^2), w = 0.5 fm, and diffusion kappa/T^2 (or the kinetic model
     with C = `kinetic`), tau_V = C_tau/T."""
-    s = _core.Settings()
-    s.dimension = 1
-    s.coordinates = "milne" if milne else "cartesian"
-    s.sph.h = s.sph.h_eta = 2 * dx
-    s.tau0 = 1.0 if milne else 0.0
-    s.time.dt = dt
-    s.hydro.charges = ["B"]
-    s.hydro.diffusion.model = "constant"
-    s.hydro.diffusion.kappa_over_T2 = [kappa, 0, 0, 0, 0, 0, 0, 0, 0]
-    s.hydro.diffusion.tau_coefficient = C_tau
+    diffusion = {"model": "constant", "kappa_over_T2": [kappa, 0, 0, 0, 0, 0, 0, 0, 0], "tau_coefficient": C_tau}
     if kinetic is not None:
-        s.hydro.diffusion.model, s.hydro.diffusion.kinetic_coefficient = "kinetic", kinetic
+        diffusion.update(model="kinetic", kinetic_coefficient=kinetic)
+    s = engine_settings(dimension=1, coordinates="milne" if milne else "cartesian", tau0=1.0 if milne else 0.0,
+                        sph={"h": 2 * dx, "h_eta": 2 * dx}, time={"dt": dt},
+                        hydro={"charges": ["B"], "diffusion": diffusion})
     sim = _core.Simulation(s, make_eos("conformal"))
     x = np.arange(extent[0], extent[1] + 1e-9, dx)
     n = x.size
@@ -204,8 +199,7 @@ def test_config_errors() -> None:
     with pytest.raises(ConfigError, match=r"hydro\.diffusion\.model"):
         config_from_dict(diffusion_config(model="linear"))
     assert config_from_dict(diffusion_config(model="kinetic")).hydro.diffusion.kinetic_coefficient == 0.4
-    s = _core.Settings()
-    s.hydro.diffusion.model = "constant"
+    s = engine_settings(hydro={"diffusion": {"model": "constant"}})
     with pytest.raises(_core.EngineError, match=r"hydro\.diffusion needs conserved charges"):
         _core.Simulation(s)
 

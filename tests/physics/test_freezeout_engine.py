@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 from scipy.optimize import brentq
 
 from relsph import _core
@@ -15,10 +16,8 @@ HBARC = 0.1973269804
 
 
 def _gubser(spacing: float, T_f: float, tau_end: float) -> tuple[dict[str, np.ndarray], float]:
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h, s.tau0 = 2, "milne", 2 * spacing, 1.0
-    s.freezeout.criterion, s.freezeout.value = "temperature", T_f
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="milne", tau0=1.0, sph={"h": 2 * spacing},
+                                           freezeout={"criterion": "temperature", "value": T_f}))
     g = np.arange(-round(5.0 / spacing), round(5.0 / spacing) + 1) * spacing
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
     r = np.hypot(X, Y)
@@ -66,10 +65,8 @@ def test_gubser_surface_matches_analytic() -> None:
 
 def _blob_balance(spacing: float) -> float:
     e_f = 0.05
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h, s.tau0 = 2, "cartesian", 2 * spacing, 0.0
-    s.freezeout.criterion, s.freezeout.value = "energy_density", e_f
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="cartesian", tau0=0.0, sph={"h": 2 * spacing},
+                                           freezeout={"criterion": "energy_density", "value": e_f}))
     g = np.arange(-round(4 / spacing), round(4 / spacing) + 1) * spacing
     P = np.stack([m.ravel() for m in np.meshgrid(g, g, indexing="ij")], axis=1)
     e = np.exp(-np.sum(P**2, axis=1) / 2.0)
@@ -101,8 +98,7 @@ def test_closed_cartesian_energy_balance() -> None:
 
 
 def test_freezeout_off_by_default_and_rejects_bad_criterion() -> None:
-    s = _core.Settings()
-    s.dimension, s.coordinates = 1, "milne"
+    s = engine_settings(dimension=1, coordinates="milne")
     sim = _core.Simulation(s)
     eta = np.linspace(-1, 1, 41)[:, None]
     sim.initialise(eta, np.zeros_like(eta), np.full(41, 0.05), "temperature", np.full(41, 0.3))
@@ -147,10 +143,8 @@ def test_isolated_particle_freezes_out_where_it_is() -> None:
     """A hot particle with no unfrozen neighbour in its kernel (here: none at all) is not resolved
     fluid; it freezes out at the first check with its own state: T above the threshold, and
     dsigma_mu = (J gamma nu/sigma*) u_mu, so u.dsigma = nu/sigma (its rest-frame volume)."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h, s.tau0, s.time.dt = 2, "cartesian", 0.2, 0.0, 0.01
-    s.freezeout.criterion, s.freezeout.value = "temperature", 0.15
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="cartesian", tau0=0.0, sph={"h": 0.2},
+                                           time={"dt": 0.01}, freezeout={"criterion": "temperature", "value": 0.15}))
     g = np.arange(-1.0, 1.0 + 1e-9, 0.1)
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
     pos = np.r_[np.c_[X, Y], [[3.0, 0.0]]]  # the lone particle, 2 fm from the cold block

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 from scipy import integrate, special
 
 from relsph import _core
@@ -56,11 +57,10 @@ def gradients(case: dict[str, Any], correction: bool, deconvolution: bool, wavel
     tau0, spacing = 1.2, 0.05
     h = 2.0 * spacing
     eta_axis = case["coordinates"] == "milne" and axis == D - 1 and D != 2
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0 = D, case["coordinates"], tau0
-    s.sph.h, s.sph.h_eta = h, h
-    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    s.sph.gradient_correction, s.sph.gradient_deconvolution = correction, deconvolution
+    s = engine_settings(dimension=D, coordinates=case["coordinates"], tau0=tau0,
+                        sph={"h": h, "h_eta": h, "gradient_correction": correction,
+                             "gradient_deconvolution": deconvolution},
+                        hydro={"shear": {"model": "constant", "eta_over_s": 0.2}})
     # a lattice two wavelengths long along the axis, 4 h + 2 spacings of margin across it
     margin = 4.0 * h + 2.0 * spacing
     axes = []
@@ -129,9 +129,8 @@ def test_corrected_and_deconvolved_gradients_match_the_kernel_transform(name: st
 def test_relaxation_gradient_only_with_the_correction() -> None:
     data = gradients(CASES["cartesian_2d"], False, False)
     assert data["relaxation"] is None
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.hydro.shear.model, s.hydro.shear.eta_over_s = 2, "cartesian", "constant", 0.2
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="cartesian",
+                                           hydro={"shear": {"model": "constant", "eta_over_s": 0.2}}))
     pos = np.stack(np.meshgrid(np.arange(5) * 0.05, np.arange(5) * 0.05, indexing="ij"), -1).reshape(-1, 2)
     sim.initialise(pos, np.zeros_like(pos), np.full(len(pos), 0.0025), "temperature", np.full(len(pos), 0.3))
     assert "relaxation_velocity_gradient" not in sim.view_names()

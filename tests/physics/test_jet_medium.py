@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 
@@ -31,11 +32,8 @@ def temperature_of(s: float) -> float:
 def bjorken_box(jet: dict[str, Any], dt: float = 0.01, spacing: float = 0.1, extent: float = 2.5) -> Any:
     """(2+1)D Milne Bjorken medium (uniform in x, y) with s(tau0 = 0.6) = 200 fm^-3, h = 2 spacing,
     ideal, fixed dt."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "milne", 0.6, 1
-    s.sph.h = 2 * spacing
-    s.time.dt = dt
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="milne", tau0=0.6, threads=1,
+                                           sph={"h": 2 * spacing}, time={"dt": dt}))
     sim.set_sources([jet], [])
     x = np.arange(-extent, extent + 1e-9, spacing)
     X, Y = np.meshgrid(x, x, indexing="ij")
@@ -77,11 +75,8 @@ def test_undisturbed_medium_gives_the_unperturbed_loss() -> None:
 def long_box(j: dict[str, Any]) -> Any:
     """bjorken_box on x in [-5.5, 5.5], y in [-3, 3] fm (6771 particles): the rarefaction from the
     edges (at c_s) has not reached the jet's path (y = 0, x in [-2, 3]) by tau = 4.6 fm/c."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "milne", 0.6, 1
-    s.sph.h = 0.2
-    s.time.dt = 0.01
-    sim = _core.Simulation(s)
+    sim = _core.Simulation(engine_settings(dimension=2, coordinates="milne", tau0=0.6, threads=1,
+                                           sph={"h": 0.2}, time={"dt": 0.01}))
     sim.set_sources([j], [])
     x, y = np.arange(-5.5, 5.5 + 1e-9, 0.1), np.arange(-3.0, 3.0 + 1e-9, 0.1)
     X, Y = np.meshgrid(x, y, indexing="ij")

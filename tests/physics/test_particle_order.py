@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 BSQ: dict[str, Any] = {
     "dimension": 2,
@@ -85,8 +86,7 @@ def test_sorted_errors_name_the_input_particle() -> None:
     """An engine message names a particle by its input index, not by its storage place."""
     from relsph import _core
 
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.sph.h, s.tau0, s.sph.sort_particles = 2, "cartesian", 0.2, 0.0, True
+    s = engine_settings(dimension=2, coordinates="cartesian", tau0=0.0, sph={"h": 0.2, "sort_particles": True})
     g = np.arange(-5, 6) * 0.1
     X, Y = (m.ravel() for m in np.meshgrid(g, g, indexing="ij"))
     e = np.ones(X.size)

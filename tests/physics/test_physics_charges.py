@@ -22,7 +22,7 @@ import pytest
 
 from analytic import HBARC
 from analytic import charged_gubser as cg
-from hydro_run import HydroRun, run_config
+from hydro_run import HydroRun, engine_settings, run_config
 from relsph.config import ConfigError, config_from_dict, load_config
 from relsph.run import RunError, format_summary
 
@@ -278,10 +278,7 @@ def test_engine_rejects_charges_it_does_not_evolve() -> None:
     from relsph import _core
     from relsph.eos import make_eos
 
-    s = _core.Settings()
-    s.dimension = 1
-    s.coordinates = "milne"
-    s.hydro.charges = ["B"]
+    s = engine_settings(dimension=1, coordinates="milne", hydro={"charges": ["B"]})
     sim = _core.Simulation(s, make_eos("conformal"))
     n = 5
     mu = np.zeros((n, 3))
@@ -302,10 +299,7 @@ def test_engine_reports_a_failed_inversion() -> None:
     from relsph import _core
     from relsph.eos import make_eos
 
-    s = _core.Settings()
-    s.dimension = 1
-    s.coordinates = "milne"
-    s.hydro.charges = ["B"]
+    s = engine_settings(dimension=1, coordinates="milne", hydro={"charges": ["B"]})
     sim = _core.Simulation(s, make_eos("conformal_diagonal"))
     n = 5
     dens = np.zeros((n, 3))

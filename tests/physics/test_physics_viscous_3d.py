@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 
 
 def _shear_settings(dimension: int, coordinates: str) -> "_core.Settings":
-    s = _core.Settings()
-    s.dimension, s.coordinates = dimension, coordinates
-    s.hydro.shear.model, s.hydro.shear.eta_over_s, s.hydro.shear.tau_pi_coefficient = "constant", 0.2, 5.0
-    s.time.integrator = "rk4"
-    return s
+    return engine_settings(dimension=dimension, coordinates=coordinates, time={"integrator": "rk4"},
+                           hydro={"shear": {"model": "constant", "eta_over_s": 0.2, "tau_pi_coefficient": 5.0}})
 
 
 @pytest.mark.slow

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from analytic import riemann
-from hydro_run import HydroRun, run_config
+from hydro_run import HydroRun, engine_settings, run_config
 from relsph.config import ConfigError, config_from_dict
 
 E_LEFT = 10.0
@@ -445,8 +445,6 @@ def test_engine_checks_the_parameters() -> None:
     from relsph import _core
 
     for key, value in (("alpha", 0.0), ("beta", -1.0), ("switch_threshold", -1.0), ("conductivity", float("nan"))):
-        s = _core.Settings()
-        s.dimension, s.coordinates = 1, "cartesian"
-        setattr(s.sph.shock_capturing, key, value)
+        s = engine_settings(dimension=1, coordinates="cartesian", sph={"shock_capturing": {key: value}})
         with pytest.raises(_core.EngineError, match=f"^relsph: engine: sph.shock_capturing.{key} must be"):
             _core.Simulation(s)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 
@@ -51,13 +52,9 @@ def test_expanding_viscous_blob_conserves_energy_with_skip_dead(run_hydro: Any) 
 def viscous_cartesian(dt: float, skip_dead: bool) -> Any:
     """Settings of the square tests: (2+1)D Cartesian, h = 0.2 fm, eta/s = 0.2, fixed dt [fm/c],
     freeze-out at T = 0.15 GeV."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "cartesian", 0.0, 1
-    s.sph.h = 0.2
-    s.time.dt = dt
-    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, skip_dead
-    return s
+    return engine_settings(dimension=2, coordinates="cartesian", tau0=0.0, threads=1, sph={"h": 0.2}, time={"dt": dt},
+                           hydro={"shear": {"model": "constant", "eta_over_s": 0.2}},
+                           freezeout={"criterion": "temperature", "value": 0.15, "skip_dead": skip_dead})
 
 
 def initialise_squares(sim: Any, u_cold: float) -> int:
@@ -144,12 +141,7 @@ def approaching_clusters(eos: Any) -> tuple[Any, int]:
     """cluster_simulation's squares, the cold one moving towards the hot one (u^x = -0.6), with
     the closed-form conformal EoS (eos None) or an iteratively inverted one; dt = 0.005 fm/c (the
     clusters collide)."""
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.tau0, s.threads = 2, "cartesian", 0.0, 1
-    s.sph.h = 0.2
-    s.time.dt = 0.005
-    s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
-    s.freezeout.criterion, s.freezeout.value, s.freezeout.skip_dead = "temperature", 0.15, True
+    s = viscous_cartesian(0.005, True)
     sim = _core.Simulation(s, eos) if eos is not None else _core.Simulation(s)
     n_hot = initialise_squares(sim, -0.6)
     return sim, n_hot

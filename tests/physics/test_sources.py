@@ -21,6 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 from relsph.config import ConfigError, config_from_dict
@@ -35,20 +36,12 @@ HBARC = 0.1973269804
 def box(milne: bool, T: float, dt: float, jets: list[dict[str, Any]] | None = None, deposits: list | None = None,
         u: tuple[float, float] = (0.0, 0.0), charges: list[str] | None = None, integrator: str = "rk2",
         viscous: bool = False, extent: float = 3.0, spacing: float = 0.1, freezeout: float | None = None) -> Any:
-    s = _core.Settings()
-    if freezeout is not None:
-        s.freezeout.criterion, s.freezeout.value = "temperature", freezeout
-    s.dimension = 2
-    s.coordinates = "milne" if milne else "cartesian"
-    s.sph.h = 2 * spacing
-    s.tau0 = 0.6 if milne else 0.0
-    s.time.dt = dt
-    s.time.integrator = integrator
+    hydro: dict[str, Any] = {"charges": charges} if charges else {}
     if viscous:
-        s.hydro.shear.model = "constant"
-        s.hydro.shear.eta_over_s = 0.2
-    if charges:
-        s.hydro.charges = charges
+        hydro["shear"] = {"model": "constant", "eta_over_s": 0.2}
+    s = engine_settings(dimension=2, coordinates="milne" if milne else "cartesian", tau0=0.6 if milne else 0.0,
+                        sph={"h": 2 * spacing}, time={"dt": dt, "integrator": integrator}, hydro=hydro,
+                        freezeout={} if freezeout is None else {"criterion": "temperature", "value": freezeout})
     from relsph.eos import make_eos
 
     sim = _core.Simulation(s, make_eos("conformal")) if charges else _core.Simulation(s)
@@ -468,13 +461,8 @@ def test_3d_bookkeeping(milne: bool) -> None:
     """(3+1)D (Cartesian and Milne): jet energy + deposited = initial to round-off (no slab in
     3D), and the fluid's extra energy equals the deposit to 1e-3."""
     def make(with_jet: bool) -> Any:
-        s = _core.Settings()
-        s.dimension = 3
-        s.coordinates = "milne" if milne else "cartesian"
-        s.sph.h = 0.3
-        s.sph.h_eta = 0.3
-        s.tau0 = 0.6 if milne else 0.0
-        s.time.dt = 0.01
+        s = engine_settings(dimension=3, coordinates="milne" if milne else "cartesian", tau0=0.6 if milne else 0.0,
+                            sph={"h": 0.3, "h_eta": 0.3}, time={"dt": 0.01})
         sim = _core.Simulation(s)
         if with_jet:
             sim.set_sources([jet(tau_form=s.tau0, origin=[-0.3, 0.0, 0.0], h_jet=0.4)], [])

@@ -5,8 +5,10 @@ names the combination and lists the built ones."""
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 from relsph.eos import make_eos
@@ -23,15 +25,11 @@ ALL = list(itertools.product((1, 2, 3), (True, False), (False, True), (False, Tr
 
 
 def settings(dimension: int, milne: bool, viscous: bool, charged: bool) -> _core.Settings:
-    s = _core.Settings()
-    s.dimension = dimension
-    s.coordinates = "milne" if milne else "cartesian"
-    s.tau0 = 0.6 if milne else 0.0
+    hydro: dict[str, Any] = {"charges": ["B"]} if charged else {}
     if viscous:
-        s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.1
-    if charged:
-        s.hydro.charges = ["B"]
-    return s
+        hydro["shear"] = {"model": "constant", "eta_over_s": 0.1}
+    return engine_settings(dimension=dimension, coordinates="milne" if milne else "cartesian",
+                           tau0=0.6 if milne else 0.0, hydro=hydro)
 
 
 def make(s: _core.Settings, charged: bool) -> _core.Simulation:

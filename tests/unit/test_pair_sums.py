@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 
@@ -36,13 +37,10 @@ def scattered(coordinates: str, dimension: int, seed: int) -> np.ndarray:
 
 
 def engine(coordinates: str, dimension: int, viscous: bool, seed: int = 1) -> tuple[object, np.ndarray, np.ndarray, np.ndarray]:
-    s = _core.Settings()
-    s.dimension, s.coordinates, s.threads = dimension, coordinates, 2
-    s.sph.h, s.sph.h_eta = H, H_ETA
+    s = engine_settings(dimension=dimension, coordinates=coordinates, threads=2, sph={"h": H, "h_eta": H_ETA},
+                        hydro={"shear": {"model": "constant", "eta_over_s": 0.2}} if viscous else {})
     if coordinates == "milne":
         s.tau0 = 1.0
-    if viscous:
-        s.hydro.shear.model, s.hydro.shear.eta_over_s = "constant", 0.2
     sim = _core.Simulation(s)
     x = scattered(coordinates, dimension, seed)
     n = len(x)

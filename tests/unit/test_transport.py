@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hydro_run import engine_settings
 
 from relsph import _core
 from relsph.config import config_from_dict
@@ -67,8 +68,7 @@ def test_sound_speed_dependent_bulk_viscosity() -> None:
 
 
 def test_bad_model_values_are_named() -> None:
-    s = _core.Settings()
-    s.hydro.bulk.model, s.hydro.bulk.width = "peaked", -0.01
+    s = engine_settings(hydro={"bulk": {"model": "peaked", "width": -0.01}})
     with pytest.raises(_core.EngineError, match="hydro.bulk.width must be > 0, got -0.01"):
         _core.zeta_over_s(s, np.array([0.2]), np.array([0.2]))
 
