@@ -48,6 +48,13 @@ InversionResult ladder_step(const EoSLadder& eos, const ThermoBlock& b, Index a,
     e_star = b.T[a] * b.s[a] - b.p[a];
     for (int X = 0; X < 3; ++X) e_star += (b.mu[X] ? b.mu[X][a] : 0.0) * n[X];
     p_star = b.p[a] + b.cs2[a] * (e_star - b.e[a]);
+    // The tangent e + T ds + mu dn turns negative where s fell by more than about p/(e + p) of
+    // itself in one evaluation (a near-vacuum particle leaving the lattice's 10 MeV edge):
+    // then the power law of the same slope, d ln e/d ln s = (e + p)/e, with p/e kept.
+    if (!(e_star > 0.0) && b.e[a] > 0.0 && b.p[a] >= 0.0 && b.s_previous[a] > 0.0 && b.s[a] > 0.0) {
+      e_star = b.e[a] * std::pow(b.s[a] / b.s_previous[a], 1.0 + b.p[a] / b.e[a]);
+      p_star = b.p[a] * (e_star / b.e[a]);
+    }
   }
   const double u2 = b.gamma ? b.gamma[a] * b.gamma[a] - 1.0 : 0.0;
   const double energy = e_star + (e_star + p_star) * u2;

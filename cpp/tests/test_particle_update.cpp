@@ -5,7 +5,8 @@
 // ((P + Pi) delta); the chain rule from grad v to grad u^b against a finite difference, with
 // u_b grad u^b = 0; the gathered viscous state (which array feeds which slot, the switches); and
 // the viscous update of a particle at rest: dQ/dtau = F (a finite difference of viscous::momentum),
-// the position rates, and the longitudinal work nu T^{33}/sigma* in Milne coordinates.
+// the position rates, and the longitudinal work nu T^{33}/sigma* in Milne coordinates; the
+// momentum system's solution at gamma ~ 1 and ~ 1e15.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -211,6 +212,46 @@ void test_viscous_state_and_rates() {
         "Milne (1+1)D at rest: longitudinal work nu (P + Pi)/sigma*");
 }
 
+/// viscous::solve for an ordinary particle and for a near-vacuum one pushed to gamma ~ 1e15 (a
+/// white-noise cell of e ~ 1e-33 GeV/fm^3 next to fluid): the acceleration is finite and gives
+/// dQ/dtau = F through momentum_rate (before the trial acceleration scaled with gamma, the
+/// difference of the trials lost every digit there and M was 0).
+void test_solve_fast_particle() {
+  for (const double u1 : {0.6, 1.8e15}) {
+    relsph::viscous::ParticleState p{};
+    const double u[3] = {u1, 0.99 * u1, 0.12 * u1};
+    p.u[1] = u[0], p.u[2] = u[1], p.u[3] = 0.0;
+    p.u[0] = std::sqrt(1.0 + u[0] * u[0] + u[1] * u[1]);
+    const double G[3][3] = {{0.3, -0.1, 0.0}, {0.05, 0.4, 0.0}, {0.0, 0.0, 0.0}};  // d_j v^i, bounded
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) p.dudx[j][i + 1] = G[j][i];
+    relsph::velocity_to_u_gradient(p.u, p.dudx);
+    const bool vacuum = u1 > 1e3;
+    p.e = vacuum ? 1.1e-33 : 3.0;
+    p.P = p.e / 3.0;
+    p.T = vacuum ? 3.0e-9 : 0.3;
+    p.s = (p.e + p.P) / p.T;
+    p.cs2 = p.dp_de = 1.0 / 3.0;
+    p.sigma_star = 0.88;
+    p.dsigma_star = -2.5;
+    p.J = p.tau = 1.02;
+    p.milne = true;
+    p.S = p.s * p.J * p.u[0] / p.sigma_star;
+    p.tc = relsph::TransportCoefficients{};
+    const int axes[2] = {1, 2};
+    const double force[3] = {6.3, 0.7, 0.0};
+    double acc[3];
+    relsph::viscous::ParticleRates r;
+    relsph::viscous::solve<2>(p, axes, force, acc, r);
+    double Q[3], dQ[3];
+    relsph::viscous::momentum_rate(p, acc, r, Q, dQ);
+    const bool ok = std::isfinite(acc[0]) && std::isfinite(acc[1]) && close(dQ[0], force[0], 1e-9) &&
+                    close(dQ[1], force[1], 1e-9);
+    check(ok, "viscous::solve at gamma = " + std::to_string(p.u[0]) + ": finite acceleration, dQ/dtau = F (" +
+                  std::to_string(dQ[0]) + ", " + std::to_string(dQ[1]) + ")");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -222,6 +263,7 @@ int main(int argc, char** argv) {
   test_momentum_flux();
   test_chain_rule();
   test_viscous_state_and_rates();
+  test_solve_fast_particle();
   std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "OK", failures);
   return failures;
 }

@@ -242,8 +242,8 @@ def test_fine_charged_gubser_with_diffusion_runs_with_the_knudsen_cut(run_hydro:
     corner particles of the square grid, beyond the gradient expansion, are ideal fluid by the
     Knudsen cut, now also with diffusion (their currents zero). Measured: 55 steps, energy + work
     7.7e-6, B 1.4e-14, 196 cuts, 100 particles ideal at tau = 2; without the cut (max_knudsen null)
-    "non-positive entropy of particle 81223 at tau = 1.90126 fm/c" (it was not applied with
-    diffusion before)."""
+    "non-positive entropy of particle 1 at tau = 1.898 fm/c", a corner particle (it was not applied
+    with diffusion before)."""
     import yaml
 
     from hydro_run import run_config
@@ -263,7 +263,7 @@ def test_fine_charged_gubser_with_diffusion_runs_with_the_knudsen_cut(run_hydro:
     ideal = last["knudsen_ideal"] == 1
     assert ideal.any() and np.all(last["diffusion_current"][ideal] == 0.0)
     cfg["hydro"]["max_knudsen"] = None
-    with pytest.raises(RunError, match=r"non-positive entropy of particle 81223 at tau = 1\.9012\d* fm/c"):
+    with pytest.raises(RunError, match=r"non-positive entropy of particle 1 at tau = 1\.898\d* fm/c"):
         run_config(cfg, tmp_path / "no_cut.h5")
 
 

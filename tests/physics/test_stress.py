@@ -261,9 +261,10 @@ def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     """(3+1)D Milne white noise (11^3 = 1331 particles, steps 0.4 fm and 0.2 in eta). Ideal to
     tau = 1.5: measured energy 6.9e-4, momentum 6.9e-5. Viscous (eta/s 0.2, pi = 0) to tau = 1.3
     with the Knudsen cut (docs/physics.md §4.7): 15 steps, 151 particles ideal, energy 5.0e-5,
-    momentum 9.5e-6. Without the cut (max_knudsen null) the adaptive step collapses after 198 steps at tau = 1.00088 fm/c (827 steps
-    and tau 1.00108 before the viscous grad-h term), set by the deformation limit (3e8 1/fm at particle 1247;
-    before 7e8 at particle 838, e = 1e-8 of the peak: the
+    momentum 9.5e-6. Without the cut (max_knudsen null) the adaptive step collapses after 348 steps at tau = 1.00088 fm/c (827 steps
+    and tau 1.00108 before the viscous grad-h term), set by the deformation limit (2e8 1/fm at particle 20;
+    3e8 at particle 1247 before the momentum system's trial acceleration scaled with gamma, viscous.hpp;
+    7e8 at particle 838 before that, e = 1e-8 of the peak: the
     noise's near-vacuum cells are crushed by their neighbours). Before the deformation limit saw the acceleration the first step (dt_max =
     0.1) ended in "non-positive entropy of particle 20 at tau = 1.1 fm/c after step 1". The default
     (bounded Navier-Stokes) start runs too, with the cut (tests/physics/test_viscous_start.py); the
@@ -280,7 +281,7 @@ def test_milne_3d_lumpy(tmp_path: Path, run_hydro: Any) -> None:
     assert re.match(
         r"relsph: engine: adaptive time step collapsed to [0-9.e+-]+ fm/c at tau = 1\.00088 fm/c, set by the "
         r"deformation limit \(deformation rate max\(\|theta\|, sqrt\(sigma:sigma\), sqrt\(f \|du/dtau\|/l\)\) "
-        r"[0-9.e+-]+ 1/fm of particle 1247\)",
+        r"[0-9.e+-]+ 1/fm of particle 20\)",
         one_line(err.value),
     ), one_line(err.value)
 

@@ -147,6 +147,29 @@ def test_near_vacuum_noise_runs_viscous_with_the_knudsen_cut(
     assert re.search(message, str(err.value)), str(err.value)
 
 
+@pytest.mark.parametrize("n, eos, steps", [(41, "conformal", 31), (21, "lattice", 30)])
+def test_vacuum_cells_between_fluid(tmp_path: Path, run_hydro: Any, n: int, eos: str, steps: int) -> None:
+    """White noise e = 5 U^4 with no energy cutoff (cells down to ~1e-11 GeV/fm^3 next to cells of
+    GeV/fm^3), tau 1 -> 1.5, default start. A near-vacuum particle is pushed by its neighbours'
+    pressure to gamma ~ 1e15 in one step and ~1e19 later (as in the ideal runs): the momentum
+    system of viscous.hpp stays solvable there (its trial acceleration scales with gamma; before,
+    at 41 x 41 cells: "non-finite position of particle 1636 at tau = 1.04082 fm/c after step 2"),
+    and with the lattice EoS a particle whose entropy density falls by orders of magnitude below
+    the table's 10 MeV edge leaves its rung at a positive energy (before, at 21 x 21: "EoS
+    inversion failed for particle 20 ... invalid on rung conformal_diagonal"). Measured: conformal
+    31 steps, energy + work 3.1e-4, momentum 8.4e-5, 612 of 1681 particles ideal; lattice 30
+    steps, 8.2e-5, 1.6e-4, 116 of 441 ideal."""
+    noise = white_noise(tmp_path, 3, 4.0, n=n)
+    assert np.load(noise)["energy_density"].min() < 1e-10
+    run = run_hydro(grid_run(noise, 1.5, dict(V), eos={"type": eos}), "vacuum")
+    assert run.result.status == "ok" and run.result.particles == n * n
+    assert run.result.steps == pytest.approx(steps, abs=3)
+    assert run.energy_drift() < 5e-4 and run.momentum_drift() < 3e-4
+    last = run.snapshots[-1][1]
+    assert np.all(np.isfinite(last["u"])) and np.abs(last["u"]).max() > 1e10  # the vacuum particles' gamma
+    assert np.all(last["entropy_density"] > 0)
+
+
 @pytest.mark.parametrize("eos, bound", [("conformal", 1e-14), ("lattice", 1e-12)])
 def test_knudsen_cut_keeps_energy_and_momentum(tmp_path: Path, eos: str, bound: float) -> None:
     """The cut at fixed T^{tau mu} (docs/physics.md §4.7): white noise (e = 5 U, 441 particles) with

@@ -278,13 +278,13 @@ inline void rates(const ParticleState& p, const double* acc, ParticleRates& r) {
   rates_from(p, pi, k, p.corrected ? kc : k, r);
 }
 
-/// The kinematics at acceleration a + e_axis from those at a: they are affine in a, and a unit
-/// acceleration along tetrad axis t changes only the time row of grad_hat_a u^b, by
-/// dg^b = (u^t/gamma, delta^b_t), so nabla^a u^b changes by Delta^{a0} dg^b.
-inline void shift_kinematics(const ParticleState& p, const Kinematics& k, int axis, Kinematics& out) {
+/// The kinematics at acceleration a + lambda e_axis from those at a: they are affine in a, and
+/// an acceleration lambda along tetrad axis t changes only the time row of grad_hat_a u^b, by
+/// dg^b = lambda (u^t/gamma, delta^b_t), so nabla^a u^b changes by Delta^{a0} dg^b.
+inline void shift_kinematics(const ParticleState& p, const Kinematics& k, int axis, double lambda, Kinematics& out) {
   out = k;
-  double dg[4] = {p.u[axis] / p.u[0], 0.0, 0.0, 0.0};
-  dg[axis] = 1.0;
+  double dg[4] = {lambda * p.u[axis] / p.u[0], 0.0, 0.0, 0.0};
+  dg[axis] = lambda;
   out.theta += dg[0];
   for (int a = 0; a < 4; ++a)
     for (int b = 0; b < 4; ++b) {
@@ -335,9 +335,14 @@ inline void momentum_rate(const ParticleState& p, const double* acc, const Parti
 /// listed in axes[]); force[i] is the target dQ^i/dtau. Fills acc and the final rates.
 template <int D>
 inline void solve(const ParticleState& p, const int (&axes)[D], const double* force, double* acc, ParticleRates& r) {
-  // Every rate is affine in the acceleration: evaluate at a = 0 and a = e_k (D + 1 times),
-  // read off M and F, and combine the same evaluations for the rates at the solution.
-  // The kinematics and pi are computed once; the unit accelerations shift the kinematics.
+  // Every rate is affine in the acceleration: evaluate at a = 0 and a = lambda e_k (D + 1
+  // times), read off M and F, and combine the same evaluations for the rates at the solution.
+  // The kinematics and pi are computed once; the trial accelerations shift the kinematics.
+  // lambda = gamma for a fast particle: dQ/dtau at a = 0 grows like u times the inertia
+  // M ~ (e + P) gamma/sigma*, so with a unit trial the difference dQ(e_k) - dQ(0) would lose
+  // the digits of u (at gamma ~ 1e15, a near-vacuum particle pushed by its neighbours, all of
+  // them, and M = 0); lambda = 1 up to gamma = 2 (the bits of every ordinary flow).
+  const double lambda = p.u[0] > 2.0 ? p.u[0] : 1.0;
   double a0[3] = {0, 0, 0};
   double pi[4][4] = {};
   if (p.shear) reconstruct_shear<double>(p.u, p.p5, pi);
@@ -354,13 +359,13 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   Eigen::Matrix<double, D, 1> F;
   for (int col = 0; col < D; ++col) {
     double ak[3] = {0, 0, 0};
-    ak[axes[col] - 1] = 1.0;
-    shift_kinematics(p, k0, axes[col], kk[col]);
-    if (p.corrected) shift_kinematics(p, kc0, axes[col], kkc[col]);
+    ak[axes[col] - 1] = lambda;
+    shift_kinematics(p, k0, axes[col], lambda, kk[col]);
+    if (p.corrected) shift_kinematics(p, kc0, axes[col], lambda, kkc[col]);
     rates_from(p, pi, kk[col], kkr[col], rk[col]);
     double dQk[3];
     momentum_rate(p, ak, rk[col], Q, dQk);
-    for (int row = 0; row < D; ++row) M(row, col) = dQk[axes[row] - 1] - dQ0[axes[row] - 1];
+    for (int row = 0; row < D; ++row) M(row, col) = (dQk[axes[row] - 1] - dQ0[axes[row] - 1]) / lambda;
   }
   for (int row = 0; row < D; ++row) F(row) = force[axes[row] - 1] - dQ0[axes[row] - 1];
   Eigen::Matrix<double, D, 1> x;
@@ -370,7 +375,7 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   for (int row = 0; row < D; ++row) acc[axes[row] - 1] = x(row);
   r = r0;
   for (int col = 0; col < D; ++col) {
-    const double c = x(col);
+    const double c = x(col) / lambda;
     r.dS += c * (rk[col].dS - r0.dS);
     r.dPi += c * (rk[col].dPi - r0.dPi);
     for (int q = 0; q < 5; ++q) r.dp5[q] += c * (rk[col].dp5[q] - r0.dp5[q]);
@@ -383,7 +388,7 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   for (int a = 0; a < 4; ++a)
     for (int b = 0; b < 4; ++b) {
       double v = kr0.sigma[a][b];
-      for (int col = 0; col < D; ++col) v += x(col) * (kkr[col].sigma[a][b] - kr0.sigma[a][b]);
+      for (int col = 0; col < D; ++col) v += x(col) / lambda * (kkr[col].sigma[a][b] - kr0.sigma[a][b]);
       sigma[a][b] = v;
     }
   r.sigma_sq = contract(sigma, sigma);
