@@ -3,6 +3,8 @@
 #include <cmath>
 #include <variant>
 
+#include "relsph/units.hpp"
+
 namespace relsph {
 
 /// Thermodynamic state of a fluid element at zero chemical potential (internal units).
@@ -39,7 +41,7 @@ struct ConformalEoS {
 struct ConstantSoundSpeedEoS {
   double cs2 = 1.0 / 3.0;
   double c = 4.6332309550;
-  double T_ref = 0.15 / 0.1973269804;  ///< [1/fm]
+  double T_ref = units::gev_to_inverse_fm(0.15);  ///< [1/fm]
 
   Thermo from_temperature(double T) const {
     const double p = c * std::pow(T_ref, 4) * std::pow(T / T_ref, 1.0 + 1.0 / cs2);
