@@ -2023,7 +2023,7 @@ class Simulation final : public SimulationBase {
       double external[3] = {0.0, 0.0, 0.0};
       if (source_coupling_.active())
         for (int k = 0; k < D; ++k) external[k] = source_coupling_.dP()[static_cast<std::size_t>(k + 1) * n + a] / P.weight[a];
-      work_terms_[a] = update_viscous_rates<D, Charged>(P, dydt, axes_, Coords::is_milne ? kEta : -1, p,
+      work_terms_[a] = update_viscous_rates<D, Charged>(P, dydt, axes_, kEta, p,
                                                         source_coupling_.active() ? external : nullptr, src_dN, a);
     }
     double work_rate = 0.0;

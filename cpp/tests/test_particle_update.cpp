@@ -219,9 +219,8 @@ void test_viscous_state_and_rates() {
 void test_solve_fast_particle() {
   for (const double u1 : {0.6, 1.8e15}) {
     relsph::viscous::ParticleState p{};
-    const double u[3] = {u1, 0.99 * u1, 0.12 * u1};
-    p.u[1] = u[0], p.u[2] = u[1], p.u[3] = 0.0;
-    p.u[0] = std::sqrt(1.0 + u[0] * u[0] + u[1] * u[1]);
+    p.u[1] = u1, p.u[2] = 0.99 * u1, p.u[3] = 0.0;
+    p.u[0] = std::sqrt(1.0 + p.u[1] * p.u[1] + p.u[2] * p.u[2]);
     const double G[3][3] = {{0.3, -0.1, 0.0}, {0.05, 0.4, 0.0}, {0.0, 0.0, 0.0}};  // d_j v^i, bounded
     for (int j = 0; j < 3; ++j)
       for (int i = 0; i < 3; ++i) p.dudx[j][i + 1] = G[j][i];

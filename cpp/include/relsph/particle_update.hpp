@@ -112,17 +112,13 @@ inline viscous::ParticleState viscous_particle_state(const ParticleSet& P, const
                                                      Index a) {
   const StateLayout& L = P.layout;
   const Index n = P.size();
-  viscous::ParticleState p{};
+  viscous::ParticleState p{};  // value-initialised: every gradient, charge and source term 0
   tetrad_velocity(L, y, axes, a, p.u);
-  for (auto& row : p.dudx)
-    for (double& v : row) v = 0.0;
   for (int i = 0; i < D; ++i)
     for (int j = 0; j < D; ++j) p.dudx[axes[j] - 1][axes[i]] = P.velocity_gradient[(i * D + j) * n + a];
   velocity_to_u_gradient(p.u, p.dudx);
   p.corrected = sw.corrected;
   if (p.corrected) {
-    for (auto& row : p.dudx_corrected)
-      for (double& v : row) v = 0.0;
     for (int i = 0; i < D; ++i)
       for (int j = 0; j < D; ++j) p.dudx_corrected[axes[j] - 1][axes[i]] = P.gradient_correction[(i * D + j) * n + a];
     for (int j = 0; j < 3; ++j)  // grad gamma = u^k grad u^k / gamma: keeps u_b grad u^b = 0 exactly
@@ -143,16 +139,12 @@ inline viscous::ParticleState viscous_particle_state(const ParticleSet& P, const
   p.T = P.temperature[a];
   p.cs2 = P.sound_speed_squared[a];
   p.dp_de = sw.charged_eos ? P.pressure_derivative_e[a] : p.cs2;
-  for (int X = 0; X < 3; ++X) {
-    p.mu[X] = p.N[X] = p.dp_dn[X] = 0.0;
-    if constexpr (Charged) {
+  if constexpr (Charged)
+    for (int X = 0; X < 3; ++X) {
       p.mu[X] = P.chemical_potential[X * n + a];
       p.N[X] = N[X];
       p.dp_dn[X] = P.pressure_derivative_n[X * n + a];
     }
-  }
-  p.source_dS = 0.0;
-  for (int X = 0; X < 3; ++X) p.source_dN[X] = 0.0;
   p.tc = particle_coefficients(transport, P, a);
   p.shear = sw.shear && stress_evolved;
   p.bulk = sw.bulk && stress_evolved;

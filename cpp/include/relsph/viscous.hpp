@@ -373,9 +373,11 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   else x = M.partialPivLu().solve(F);
   for (int i = 0; i < 3; ++i) acc[i] = 0.0;
   for (int row = 0; row < D; ++row) acc[axes[row] - 1] = x(row);
+  double per_trial[D];  // the solution in units of the trial accelerations
+  for (int col = 0; col < D; ++col) per_trial[col] = x(col) / lambda;
   r = r0;
   for (int col = 0; col < D; ++col) {
-    const double c = x(col) / lambda;
+    const double c = per_trial[col];
     r.dS += c * (rk[col].dS - r0.dS);
     r.dPi += c * (rk[col].dPi - r0.dPi);
     for (int q = 0; q < 5; ++q) r.dp5[q] += c * (rk[col].dp5[q] - r0.dp5[q]);
@@ -388,7 +390,7 @@ inline void solve(const ParticleState& p, const int (&axes)[D], const double* fo
   for (int a = 0; a < 4; ++a)
     for (int b = 0; b < 4; ++b) {
       double v = kr0.sigma[a][b];
-      for (int col = 0; col < D; ++col) v += x(col) / lambda * (kkr[col].sigma[a][b] - kr0.sigma[a][b]);
+      for (int col = 0; col < D; ++col) v += per_trial[col] * (kkr[col].sigma[a][b] - kr0.sigma[a][b]);
       sigma[a][b] = v;
     }
   r.sigma_sq = contract(sigma, sigma);
